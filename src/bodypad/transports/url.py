@@ -28,7 +28,7 @@ class SourceURL:
         if "://" not in raw:
             raise SourceURLError(
                 f"source {raw!r} is not a URL: write it as scheme://target, e.g. serial:///dev/ttyUSB0, "
-                "udp://127.0.0.1:7770, replay://session.bpr or sim://fps-demo"
+                "udp://127.0.0.1:7770, replay://session.bpr or sim://still"
             )
         parts = urlsplit(raw)
         try:

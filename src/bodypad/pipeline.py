@@ -1,0 +1,239 @@
+"""The pipeline: transport -> framer -> sensor table -> stages, with timing and a clean shutdown.
+
+It is the only module that knows every stage (DESIGN.md, "The pipeline"). Each stage takes plain
+values and returns plain values: the first stage receives a `Tick` (the packets completed by one
+read, at source time `t_s`), each later stage receives what the previous one returned; a stage
+returning None ends that tick. Every stage's wall-clock cost is accounted per tick.
+
+Shutdown is one path for every way a run ends (duration reached, end of stream, `stop()` from a
+signal handler, Ctrl-C, an exception in any stage): stages are closed in reverse order (this is
+where output stages release every held input), then the recorder, then the source. A failure in
+one closer never prevents the others.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+from bodypad.errors import EndOfStream
+from bodypad.protocol import Framer, Packet
+from bodypad.sensors import SensorTable
+from bodypad.transports.base import Chunk, Transport
+
+log = logging.getLogger(__name__)
+
+#: Longest a single read() blocks, so stop requests and idle work are handled promptly.
+READ_TIMEOUT_S = 0.02
+LATENCY_WINDOW = 4096
+
+
+@dataclass(frozen=True, slots=True)
+class Tick:
+    """What one read delivered: packets in stream order, on the source clock."""
+
+    t_s: float
+    packets: tuple[Packet, ...]
+    sensors: SensorTable
+
+
+class Stage(Protocol):
+    """One step of the pipeline."""
+
+    name: str
+
+    def process(self, value: Any) -> Any:
+        """Transform the previous stage's value; return None when there is nothing to pass on."""
+
+    def close(self) -> None:
+        """Release what the stage holds (outputs release every held input here)."""
+
+
+class Recorder(Protocol):
+    """What the pipeline needs of a session writer (`bodypad.recording.SessionWriter`)."""
+
+    def write_chunk(self, chunk: Chunk) -> None: ...
+
+    def write_event(self, t_s: float, event: dict[str, Any]) -> None: ...
+
+    def flush_if_due(self) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class LatencyStats:
+    """Rolling wall-clock durations of one step, in milliseconds."""
+
+    def __init__(self) -> None:
+        self._ms: deque[float] = deque(maxlen=LATENCY_WINDOW)
+        self.count = 0
+
+    def add(self, seconds: float) -> None:
+        self._ms.append(seconds * 1000.0)
+        self.count += 1
+
+    def summary(self) -> dict[str, float]:
+        if not self._ms:
+            return {"count": 0, "p50_ms": 0.0, "p99_ms": 0.0, "max_ms": 0.0}
+        ordered = sorted(self._ms)
+        return {
+            "count": self.count,
+            "p50_ms": round(ordered[len(ordered) // 2], 4),
+            "p99_ms": round(ordered[min(len(ordered) - 1, math.ceil(0.99 * len(ordered)) - 1)], 4),
+            "max_ms": round(ordered[-1], 4),
+        }
+
+
+@dataclass
+class RunSummary:
+    """How a run ended and what it saw; `as_dict()` is the JSON the CLI writes."""
+
+    reason: str
+    wall_s: float
+    source_s: float
+    status: dict[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"reason": self.reason, "wall_s": round(self.wall_s, 3), "source_s": round(self.source_s, 3),
+                **self.status}
+
+
+class Pipeline:
+    """Pulls chunks from `source`, decodes them and runs `stages` until stopped.
+
+    `on_status(status_dict)` is called about every `status_interval_s` seconds of wall time.
+    `shutdown_hooks` run last-registered first, on every kind of exit.
+    """
+
+    def __init__(
+        self,
+        source: Transport,
+        stages: Sequence[Stage] = (),
+        *,
+        recorder: Recorder | None = None,
+        stale_after_s: float = 0.25,
+        status_interval_s: float = 1.0,
+        on_status: Callable[[dict[str, Any]], None] | None = None,
+    ) -> None:
+        self.source = source
+        self.stages = list(stages)
+        self.recorder = recorder
+        self.framer = Framer()
+        self.sensors = SensorTable(getattr(source, "sensor_names", None), stale_after_s)
+        self.status_interval_s = status_interval_s
+        self.on_status = on_status
+        self.latency = {"decode": LatencyStats(), **{s.name: LatencyStats() for s in self.stages},
+                        "tick": LatencyStats()}
+        self._stop = threading.Event()
+        self._stop_reason = "stopped"
+        self._hooks: list[Callable[[], None]] = []
+        self._was_connected = True
+        self.ticks = 0
+
+    def stop(self, reason: str = "stopped") -> None:
+        """Ask the loop to end after the current tick. Safe from signal handlers and other threads."""
+        self._stop_reason = reason
+        self._stop.set()
+
+    def add_shutdown_hook(self, hook: Callable[[], None]) -> None:
+        """Run `hook` on shutdown (after stages close, before the source closes)."""
+        self._hooks.append(hook)
+
+    def run(self, duration_s: float | None = None) -> RunSummary:
+        """Run until `duration_s` of wall time passed, the source ends, or `stop()`. Always shuts down."""
+        wall_start = time.monotonic()
+        deadline = wall_start + duration_s if duration_s is not None else math.inf
+        next_status = wall_start + self.status_interval_s
+        reason = "stopped"
+        try:
+            self.source.open()
+            while not self._stop.is_set():
+                now = time.monotonic()
+                if now >= deadline:
+                    reason = "duration"
+                    break
+                try:
+                    chunks = self.source.read(min(READ_TIMEOUT_S, max(deadline - now, 0.0)))
+                except EndOfStream:
+                    reason = "end of stream"
+                    break
+                if chunks:
+                    for chunk in chunks:
+                        self._handle_chunk(chunk)
+                elif self.recorder is not None:
+                    self.recorder.flush_if_due()
+                self._watch_connection()
+                if self.on_status is not None and time.monotonic() >= next_status:
+                    next_status += self.status_interval_s
+                    self.on_status(self.status())
+            else:
+                reason = self._stop_reason
+        except KeyboardInterrupt:
+            reason = "interrupted"
+        finally:
+            self._shutdown()
+        return RunSummary(reason, time.monotonic() - wall_start, self.source.now_s(), self.status())
+
+    def _handle_chunk(self, chunk: Chunk) -> None:
+        started = time.perf_counter()
+        if self.recorder is not None:
+            self.recorder.write_chunk(chunk)
+        packets = self.framer.feed(chunk.data)
+        for packet in packets:
+            self.sensors.observe(packet, chunk.t_s)
+        decoded = time.perf_counter()
+        self.latency["decode"].add(decoded - started)
+        if packets and self.stages:
+            value: Any = Tick(chunk.t_s, tuple(packets), self.sensors)
+            before = decoded
+            for stage in self.stages:
+                value = stage.process(value)
+                after = time.perf_counter()
+                self.latency[stage.name].add(after - before)
+                before = after
+                if value is None:
+                    break
+        self.latency["tick"].add(time.perf_counter() - started)
+        self.ticks += 1
+
+    def _watch_connection(self) -> None:
+        connected = bool(self.source.status().get("connected", True))
+        if connected != self._was_connected:
+            self._was_connected = connected
+            event = "reconnected" if connected else "disconnected"
+            log.warning("source %s %s", self.source.describe(), event)
+            if self.recorder is not None:
+                self.recorder.write_event(self.source.now_s(), {"event": event})
+
+    def _shutdown(self) -> None:
+        closers: list[tuple[str, Callable[[], None]]] = [(f"stage {s.name}", s.close) for s in reversed(self.stages)]
+        closers += [("shutdown hook", hook) for hook in reversed(self._hooks)]
+        if self.recorder is not None:
+            closers.append(("recorder", self.recorder.close))
+        closers.append(("source", self.source.close))
+        for what, close in closers:
+            try:
+                close()
+            except Exception:  # one broken closer must not keep inputs held or files open
+                log.exception("error while closing %s", what)
+
+    def status(self) -> dict[str, Any]:
+        """A snapshot for status lines and the run summary (plain JSON-able values)."""
+        now_s = self.source.now_s()
+        framer = self.framer.stats.as_dict()
+        sequence = self.framer.stats.sequence
+        return {
+            "source": self.source.describe(),
+            "transport": self.source.status(),
+            "t_s": round(now_s, 3),
+            "sensors": self.sensors.summary(now_s, sequence),
+            "stale": self.sensors.stale(now_s),
+            "framer": {k: v for k, v in framer.items() if k != "sequence"},
+            "latency": {name: stats.summary() for name, stats in self.latency.items()},
+        }

@@ -1,0 +1,114 @@
+"""Per-sensor bookkeeping from the packet stream: configuration, rate, losses, health, staleness.
+
+Fed by the pipeline with decoded packets on the source clock; holds no I/O.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+from bodypad.protocol import Hello, ImuModel, Packet, Sample, Scale, Status
+
+#: Window over which the sample rate is measured, seconds of source time.
+RATE_WINDOW_S = 1.0
+
+
+@dataclass(slots=True)
+class SensorState:
+    """What is known about one sensor id."""
+
+    sensor_id: int
+    name: str | None = None
+    hello: Hello | None = None
+    scale: Scale | None = None
+    status: Status | None = None
+    samples: int = 0
+    samples_without_hello: int = 0
+    first_seen_s: float | None = None
+    last_sample_s: float | None = None
+    _recent_s: deque[float] = field(default_factory=deque)
+
+    def rate_hz(self, now_s: float) -> float:
+        """Samples per second over the last `RATE_WINDOW_S` of source time."""
+        recent = self._recent_s
+        while recent and recent[0] <= now_s - RATE_WINDOW_S:
+            recent.popleft()
+        if self.first_seen_s is None:
+            return 0.0
+        span = min(RATE_WINDOW_S, max(now_s - self.first_seen_s, 1e-9))
+        return len(recent) / span
+
+    def is_stale(self, now_s: float, stale_after_s: float) -> bool:
+        """No sample for longer than `stale_after_s` (or none yet since the sensor was seen)."""
+        last = self.last_sample_s if self.last_sample_s is not None else self.first_seen_s
+        return last is None or now_s - last > stale_after_s
+
+
+class SensorTable:
+    """All sensors seen on a source, keyed by sensor id."""
+
+    def __init__(self, names: dict[int, str] | None = None, stale_after_s: float = 0.25) -> None:
+        self.names = dict(names or {})
+        self.stale_after_s = stale_after_s
+        self.sensors: dict[int, SensorState] = {}
+
+    def _get(self, sensor_id: int, t_s: float) -> SensorState:
+        state = self.sensors.get(sensor_id)
+        if state is None:
+            state = self.sensors[sensor_id] = SensorState(sensor_id, self.names.get(sensor_id), first_seen_s=t_s)
+        return state
+
+    def observe(self, packet: Packet, t_s: float) -> SensorState:
+        """Account for one packet received at source time `t_s`."""
+        state = self._get(packet.sensor_id, t_s)
+        if isinstance(packet, Sample):
+            state.samples += 1
+            state.last_sample_s = t_s
+            state._recent_s.append(t_s)
+            if state.hello is None:
+                state.samples_without_hello += 1
+        elif isinstance(packet, Hello):
+            if state.hello != packet:
+                state.hello = packet
+                state.scale = Scale.from_hello(packet)
+        elif isinstance(packet, Status):
+            state.status = packet
+        return state
+
+    def stale(self, now_s: float) -> list[int]:
+        return [sid for sid, s in sorted(self.sensors.items()) if s.is_stale(now_s, self.stale_after_s)]
+
+    def summary(self, now_s: float, sequence: dict[int, Any]) -> list[dict[str, Any]]:
+        """One dict per sensor for status lines and JSON: rate, losses, battery, staleness."""
+        rows = []
+        for sid, s in sorted(self.sensors.items()):
+            seq = sequence.get(sid)
+            status = s.status
+            hello = s.hello
+            rows.append({
+                "sensor_id": sid,
+                "name": s.name,
+                "imu": _model_name(hello.imu_model) if hello else None,
+                "odr_hz": hello.odr_hz if hello else None,
+                "has_mag": hello.has_mag if hello else None,
+                "rate_hz": round(s.rate_hz(now_s), 1),
+                "samples": s.samples,
+                "lost": seq.lost if seq else 0,
+                "duplicates": seq.duplicates if seq else 0,
+                "device_dropped": status.dropped_samples if status else None,
+                "battery_pct": status.battery_pct if status and status.battery_pct != 255 else None,
+                "battery_mv": status.battery_mv if status and status.battery_mv else None,
+                "rssi_dbm": status.rssi_dbm if status and status.rssi_dbm != 127 else None,
+                "stale": s.is_stale(now_s, self.stale_after_s),
+                "configured": hello is not None,
+            })
+        return rows
+
+
+def _model_name(model: int) -> str:
+    try:
+        return ImuModel(model).name
+    except ValueError:
+        return f"model-{model}"
