@@ -153,6 +153,7 @@ class Pipeline:
         reason = "stopped"
         try:
             self.source.open()
+            log.debug("source open: %s (realtime=%s)", self.source.describe(), self.source.realtime)
             while not self._stop.is_set():
                 now = time.monotonic()
                 if now >= deadline:
@@ -177,6 +178,7 @@ class Pipeline:
         except KeyboardInterrupt:
             reason = "interrupted"
         finally:
+            log.debug("shutting down (%s)", reason)
             self._shutdown()
         return RunSummary(reason, time.monotonic() - wall_start, self.source.now_s(), self.status())
 

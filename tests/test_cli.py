@@ -1,0 +1,94 @@
+"""The command line as a user runs it: real subprocesses, real signals, one-line errors."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+BODYPAD = [sys.executable, "-m", "bodypad"]
+
+
+def bodypad(*args, timeout=30):
+    return subprocess.run([*BODYPAD, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_version_and_help():
+    from bodypad import __version__
+
+    out = bodypad("--version")
+    assert out.returncode == 0 and out.stdout.strip() == f"bodypad {__version__}"
+    helped = bodypad("--help")
+    assert helped.returncode == 0
+    for command in ("run", "record", "ports"):
+        assert command in helped.stdout
+    assert "--duration" in bodypad("run", "--help").stdout
+
+
+def test_console_script_is_installed():
+    script = os.path.join(os.path.dirname(sys.executable), "bodypad")
+    out = subprocess.run([script, "--version"], capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0 and out.stdout.startswith("bodypad ")
+
+
+def test_run_with_duration_writes_a_summary(tmp_path):
+    summary_path = tmp_path / "summary.json"
+    out = bodypad("run", "sim://still?sensors=3", "--duration", "1.2", "--summary", str(summary_path))
+    assert out.returncode == 0, out.stderr
+    summary = json.loads(summary_path.read_text())
+    assert summary["reason"] == "duration"
+    assert len(summary["sensors"]) == 3
+    assert all(s["samples"] > 150 for s in summary["sensors"])
+    assert "sensors 3/3 live" in out.stderr
+    assert "run ended (duration)" in out.stderr
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["run", "nonsense"], "is not a URL"),
+    (["run", "ftp://x"], "unknown source scheme"),
+    (["run", "sim://still?bogus=1"], "unknown option 'bogus'"),
+    (["run", "sim://still", "--duration", "-1"], "must be more than 0"),
+    (["run", "sim://still", "--duration", "soon"], "takes seconds"),
+    (["run"], "required: SOURCE_URL"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_user_errors_are_one_line_without_traceback(args, needle):
+    out = bodypad(*args)
+    assert out.returncode != 0
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1, out.stderr
+    assert needle in lines[0]
+    assert "Traceback" not in out.stderr
+
+
+@pytest.mark.parametrize("sig,reason", [(signal.SIGTERM, "terminated"), (signal.SIGINT, "interrupted")])
+def test_signals_stop_the_run_cleanly(tmp_path, sig, reason):
+    summary_path = tmp_path / "summary.json"
+    proc = subprocess.Popen([*BODYPAD, "run", "sim://still?sensors=2", "--summary", str(summary_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 20
+        line = ""
+        while "sensors 2/2 live" not in line and time.monotonic() < deadline:
+            line = proc.stderr.readline()
+        assert "sensors 2/2 live" in line
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=10)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    assert json.loads(summary_path.read_text())["reason"] == reason
+    assert "Traceback" not in err
+
+
+def test_verbose_flag_enables_debug_logging():
+    out = bodypad("-v", "run", "sim://still?sensors=1", "--duration", "0.3", "--quiet")
+    assert out.returncode == 0
+    assert "sensors 1/1 live" not in out.stderr
+    assert "bodypad: DEBUG: source open: sim://still?sensors=1" in out.stderr
+    assert "run ended (duration)" in out.stderr
+    quiet = bodypad("run", "sim://still?sensors=1", "--duration", "0.3", "--quiet")
+    assert "DEBUG" not in quiet.stderr
