@@ -21,7 +21,6 @@ import sys
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
 
 from _common import best_of, emit_json, print_table  # noqa: E402
-
 from bodypad.protocol import Framer, Hello, Sample, Status, encode_packet  # noqa: E402
 
 TARGET_FRAMES_PER_S = 10 * 1000
@@ -52,6 +51,13 @@ def build_stream(seconds: float, rate_hz: int = 1000, sensors: int = 10, mag: bo
 
 def chunks_of(data: bytes, size: int) -> list[bytes]:
     return [data[i:i + size] for i in range(0, len(data), size)]
+
+
+def decode_all(chunks: list[bytes], frames: int) -> None:
+    framer = Framer()
+    for chunk in chunks:
+        framer.feed(chunk)
+    assert framer.stats.frames_ok == frames and framer.stats.frames_bad == 0
 
 
 def reference_decode(chunks: list[bytes]) -> int:
@@ -87,20 +93,14 @@ def main() -> int:
         for chunk_size in (64, 4096):
             chunks = chunks_of(stream, chunk_size)
 
-            def run() -> None:
-                framer = Framer()
-                for c in chunks:
-                    framer.feed(c)
-                assert framer.stats.frames_ok == frames and framer.stats.frames_bad == 0
-
-            seconds = best_of(args.repeats, run)
+            seconds = best_of(args.repeats, lambda chunks=chunks, frames=frames: decode_all(chunks, frames))
             name = f"{'sample_mag' if mag else 'sample'}_chunk{chunk_size}"
             fps = frames / seconds
             entry = {"frames": frames, "frames_per_s": round(fps), "margin_x": round(fps / TARGET_FRAMES_PER_S, 1),
                      "mb_per_s": round(len(stream) / seconds / 1e6, 2)}
             ref_fps = None
             try:
-                ref_seconds = best_of(args.repeats, lambda: reference_decode(chunks))
+                ref_seconds = best_of(args.repeats, lambda chunks=chunks: reference_decode(chunks))
                 ref_fps = frames / ref_seconds
                 entry["reference_cobs_frames_per_s"] = round(ref_fps)
             except ImportError:

@@ -36,7 +36,7 @@ def _duration(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--duration takes seconds, e.g. 10 or 2.5, not {text!r}")
+        raise argparse.ArgumentTypeError(f"--duration takes seconds, e.g. 10 or 2.5, not {text!r}") from None
     if not value > 0:
         raise argparse.ArgumentTypeError(f"--duration must be more than 0 seconds, not {text!r}")
     return value
@@ -103,7 +103,8 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
         try:
             args.summary.write_text(json.dumps(summary, indent=1) + "\n")
         except OSError as exc:
-            raise UsageError(f"cannot write the summary to {args.summary}: {exc.strerror}; choose another path")
+            raise UsageError(
+                f"cannot write the summary to {args.summary}: {exc.strerror}; choose another path") from None
     return EXIT_OK
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 from enum import IntEnum
+from collections.abc import Callable
 from typing import ClassVar
 
 PROTOCOL_VERSION = 1
@@ -161,8 +162,8 @@ class Status:
 
 Packet = Hello | Sample | Status
 
-#: type id -> (exact body size, body decoder)
-BODY_DECODERS = {
+#: type id -> (exact body size, body decoder); keyed by plain int so a raw byte looks it up directly.
+BODY_DECODERS: dict[int, tuple[int, Callable[[bytes], Packet]]] = {
     PacketType.HELLO: (Hello.BODY.size, Hello.from_body),
     PacketType.SAMPLE: (Sample.BODY.size, Sample.from_body),
     PacketType.SAMPLE_MAG: (Sample.BODY_MAG.size, Sample.from_body_mag),

@@ -59,6 +59,11 @@ def _sensor_count(text: str) -> int:
     return value
 
 
+def _counts(values: np.ndarray, counts_per_unit: float) -> np.ndarray:
+    """Quantise to int16 counts with clipping, as the IMU's ADC does."""
+    return np.clip(np.rint(values * counts_per_unit), -32768, 32767).astype(int)
+
+
 class SimTransport(Transport):
     scheme = "sim"
     GRAMMAR = "sim://still[?rate_hz=200&sensors=10&seed=0&speed=1|max&duration_s=S&mag=false&loss=0]"
@@ -131,8 +136,7 @@ class SimTransport(Transport):
         mag_scale = COUNTS_FULL_SCALE / MAG_RANGE_UT
         for sensor in self.sensor_names:
             acc, gyr, mag = self._body.block(t_s, sensor)
-            per_sensor.append(tuple(np.clip(np.rint(v * s), -32768, 32767).astype(int)  # type: ignore[misc]
-                                    for v, s in ((acc, acc_scale), (gyr, gyr_scale), (mag, mag_scale))))
+            per_sensor.append((_counts(acc, acc_scale), _counts(gyr, gyr_scale), _counts(mag, mag_scale)))
         keep = self._loss_rng.random((len(ticks), len(per_sensor))) >= self.options["loss"]
         chunks = []
         for row, tick in enumerate(ticks):

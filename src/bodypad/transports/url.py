@@ -34,7 +34,8 @@ class SourceURL:
         try:
             query = tuple(parse_qsl(parts.query, keep_blank_values=True, strict_parsing=bool(parts.query)))
         except ValueError:
-            raise SourceURLError(f"source {raw!r} has a malformed query: write options as ?name=value&name=value")
+            raise SourceURLError(
+                f"source {raw!r} has a malformed query: write options as ?name=value&name=value") from None
         return cls(raw=raw, scheme=parts.scheme.lower(), target=parts.netloc + parts.path, query=query)
 
 
@@ -63,7 +64,7 @@ def parse_options(url: SourceURL, options: dict[str, Option], grammar: str) -> d
         except (ValueError, TypeError) as exc:
             raise SourceURLError(
                 f"{url.raw}: bad value {text!r} for {name!r} ({options[name].help}: {exc}); grammar: {grammar}"
-            )
+            ) from None
     return values
 
 
