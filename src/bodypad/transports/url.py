@@ -30,7 +30,10 @@ class SourceURL:
                 f"source {raw!r} is not a URL: write it as scheme://target, e.g. serial:///dev/ttyUSB0, "
                 "udp://127.0.0.1:7770, replay://session.bpr or sim://still"
             )
-        parts = urlsplit(raw)
+        try:
+            parts = urlsplit(raw)
+        except ValueError as exc:
+            raise SourceURLError(f"source {raw!r} is not a valid URL ({exc}); write it as scheme://target") from None
         try:
             query = tuple(parse_qsl(parts.query, keep_blank_values=True, strict_parsing=bool(parts.query)))
         except ValueError:
