@@ -92,3 +92,53 @@ def test_verbose_flag_enables_debug_logging():
     assert "run ended (duration)" in out.stderr
     quiet = bodypad("run", "sim://still?sensors=1", "--duration", "0.3", "--quiet")
     assert "DEBUG" not in quiet.stderr
+
+
+def test_record_then_replay_reproduces_the_session(tmp_path):
+    from bodypad.recording import read_session
+
+    session = tmp_path / "s.bpr"
+    rec_summary, play_summary = tmp_path / "rec.json", tmp_path / "play.json"
+    out = bodypad("record", "sim://still?sensors=4&loss=0.02", "-o", str(session), "--duration", "1.5",
+                  "--summary", str(rec_summary), "--quiet")
+    assert out.returncode == 0, out.stderr
+    recorded = read_session(session)
+    assert recorded.metadata["source_url"] == "sim://still?sensors=4&loss=0.02"
+    assert recorded.truncated_bytes == 0
+    again = bodypad("record", "sim://still", "-o", str(session), "--duration", "0.2")
+    assert again.returncode != 0 and "--overwrite" in again.stderr and len(again.stderr.splitlines()) == 1
+
+    out = bodypad("run", "replay://" + str(session) + "?speed=max", "--summary", str(play_summary), "--quiet")
+    assert out.returncode == 0, out.stderr
+    rec, play = json.loads(rec_summary.read_text()), json.loads(play_summary.read_text())
+    assert play["reason"] == "end of stream"
+    assert play["framer"] == rec["framer"]
+    strip = ("rate_hz", "stale", "battery_pct", "battery_mv", "rssi_dbm")
+    assert [{k: v for k, v in s.items() if k not in strip} for s in play["sensors"]] == \
+           [{k: v for k, v in s.items() if k not in strip} for s in rec["sensors"]]
+    assert sum(s["lost"] for s in play["sensors"]) > 0
+
+
+def test_recorder_killed_with_sigkill_leaves_a_readable_session(tmp_path):
+    from bodypad.protocol import Framer
+    from bodypad.recording import read_session
+
+    session = tmp_path / "killed.bpr"
+    proc = subprocess.Popen([*BODYPAD, "record", "sim://still?sensors=10", "-o", str(session)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 20
+        while "sensors 10/10 live" not in proc.stderr.readline() and time.monotonic() < deadline:
+            pass
+        time.sleep(0.37)
+        proc.kill()
+        proc.wait(timeout=10)
+    finally:
+        proc.kill()
+    recorded = read_session(session)
+    chunks = list(recorded.chunks())
+    framer = Framer()
+    packets = [p for c in chunks for p in framer.feed(c.data)]
+    # ~1.4 s were simulated before the kill; at most the last ~100 ms may be missing
+    assert chunks[-1].t_s > 1.2
+    assert framer.stats.frames_bad == 0 and len(packets) > 2000

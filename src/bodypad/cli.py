@@ -84,6 +84,9 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
 
     source = open_source(args.source)
     recorder = None
+    if recorder_path is not None and recorder_path.exists() and not overwrite:
+        hint = "pass --overwrite to replace it" if args.command == "record" else "delete it first"
+        raise UsageError(f"{recorder_path} already exists: choose another file name, or {hint}")
     if recorder_path is not None:
         from bodypad.recording import SessionWriter
 

@@ -153,6 +153,8 @@ class Pipeline:
         reason = "stopped"
         try:
             self.source.open()
+            # Some sources learn their sensor names only when opened (a replay reads its header).
+            self.sensors.names.update(getattr(self.source, "sensor_names", None) or {})
             log.debug("source open: %s (realtime=%s)", self.source.describe(), self.source.realtime)
             while not self._stop.is_set():
                 now = time.monotonic()
