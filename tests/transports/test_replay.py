@@ -117,7 +117,12 @@ def test_paced_replay_keeps_relative_timing(tmp_path, speed, span_s):
             now = time.monotonic()
             arrivals += [(now, c) for c in batch]
         wall_s = arrivals[-1][0] - arrivals[0][0]
-        assert abs(source.now_s() - (span_s + (time.monotonic() - arrivals[-1][0]) * speed)) < 0.01 * speed
+        # the source clock keeps running at `speed` after the last chunk, from where it was due
+        before_mono, before_s = time.monotonic(), source.now_s()
+        time.sleep(0.05)
+        after_s, after_mono = source.now_s(), time.monotonic()
+        assert before_s >= span_s
+        assert after_s - before_s == pytest.approx((after_mono - before_mono) * speed, abs=0.002 * speed)
     assert [c for _, c in arrivals] == chunks
     start_s = arrivals[0][0]
     for arrived_s, chunk in arrivals:
