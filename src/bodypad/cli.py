@@ -42,6 +42,15 @@ def _duration(text: str) -> float:
     return value
 
 
+def _filter_name(text: str) -> str:
+    from bodypad.core.fusion import filter_names
+
+    names = filter_names()
+    if text not in names:
+        raise argparse.ArgumentTypeError(f"unknown filter {text!r}: choose one of {', '.join(names)}")
+    return text
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="bodypad",
@@ -56,6 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
         "Read sensors from SOURCE_URL and run the pipeline, printing a status line every second."))
     run.add_argument("source", metavar="SOURCE_URL", help="e.g. sim://still, serial:///dev/ttyUSB0, replay://s.bpr")
     run.add_argument("--duration", type=_duration, metavar="SECONDS", help="stop cleanly after this long")
+    run.add_argument("--fusion", metavar="FILTER", default="vqf", type=_filter_name,
+                     help="orientation filter: vqf (default), paper-ekf, paper-alg2")
     run.add_argument("--record", metavar="FILE", type=Path, help="also record the session to FILE (.bpr)")
     run.add_argument("--summary", metavar="FILE", type=Path, help="write the end-of-run summary as JSON to FILE")
     run.add_argument("--quiet", action="store_true", help="no status lines, only the end-of-run summary")
@@ -97,7 +108,12 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
     def show(status: dict[str, Any]) -> None:
         print(status_line(status), file=sys.stderr, flush=True)
 
-    pipeline = Pipeline(source, recorder=recorder, on_status=None if args.quiet else show)
+    stages = []
+    if getattr(args, "fusion", None):
+        from bodypad.stages.fusion import FusionStage
+
+        stages.append(FusionStage(args.fusion))
+    pipeline = Pipeline(source, stages, recorder=recorder, on_status=None if args.quiet else show)
     with _stop_on_signals(pipeline.stop):
         summary = pipeline.run(duration_s=args.duration).as_dict()
     for line in summary_lines(summary):

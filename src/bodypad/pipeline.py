@@ -240,4 +240,5 @@ class Pipeline:
             "stale": self.sensors.stale(now_s),
             "framer": {k: v for k, v in framer.items() if k != "sequence"},
             "latency": {name: stats.summary() for name, stats in self.latency.items()},
+            "stages": {s.name: s.status() for s in self.stages if callable(getattr(s, "status", None))},
         }

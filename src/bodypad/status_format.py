@@ -19,7 +19,20 @@ def status_line(status: dict[str, Any]) -> str:
     decode = status["latency"]["decode"]["p99_ms"]
     link = "" if status["transport"].get("connected", True) else " | SOURCE DISCONNECTED, reconnecting"
     return (f"[{status['t_s']:8.2f}s] sensors {len(live)}/{len(sensors)} live, {rate}, lost {lost}, "
-            f"bad frames {bad}, stale: {stale} | decode p99 {decode:.3f} ms{link}")
+            f"bad frames {bad}, stale: {stale} | decode p99 {decode:.3f} ms{link}{_fusion_note(status)}")
+
+
+def _fusion_note(status: dict[str, Any]) -> str:
+    fusion = status.get("stages", {}).get("fusion")
+    if not fusion:
+        return ""
+    per_sensor = fusion["sensors"]
+    still = [sid for sid, s in per_sensor.items() if s["phase"] == "keep_still"]
+    if still:
+        return f" | KEEP STILL: measuring gyro bias on {len(still)} sensor(s)"
+    flagged = [f"{sid}: {s['message']}" for sid, s in per_sensor.items() if not s["ok"] and s["phase"] == "running"]
+    return (" | " + "; ".join(flagged[:3]) + (" ..." if len(flagged) > 3 else "")) if flagged else ""
+
 
 
 def summary_lines(summary: dict[str, Any]) -> list[str]:

@@ -12,9 +12,9 @@ sensor's HELLO (`scaling.py` turns counts into m/s^2, rad/s and uT).
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
-from collections.abc import Callable
 from typing import ClassVar
 
 PROTOCOL_VERSION = 1

@@ -56,16 +56,20 @@ class StandingBody:
         # Earth field, mid-latitude: 20 uT north (+x), 45 uT down.
         self._mag_world_uT = np.array([20.0, 0.0, -45.0])
 
+    def sensor_to_world(self, t_s: np.ndarray, sensor: int) -> Rotation:
+        """True orientation of one sensor at times `t_s` (N,), noise-free: sway after mounting."""
+        amp = np.radians(self.params.sway_amplitude_deg)
+        phase = 2 * np.pi * self._freq_hz[sensor][None, :] * t_s[:, None] + self._phase[sensor][None, :]
+        sway = Rotation.from_rotvec(np.column_stack([amp * np.sin(phase), np.zeros(len(t_s))]))
+        return sway * self._mount[sensor]
+
     def block(self, t_s: np.ndarray, sensor: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Signals at times `t_s` (N,) for one sensor: acc (N,3) m/s^2, gyr (N,3) rad/s, mag (N,3) uT."""
         amp = np.radians(self.params.sway_amplitude_deg)
         w = 2 * np.pi * self._freq_hz[sensor]
         phase = w[None, :] * t_s[:, None] + self._phase[sensor][None, :]
-        angles = amp * np.sin(phase)  # (N, 2): sway about world x and y
-        rates = amp * w[None, :] * np.cos(phase)
-        sway = Rotation.from_rotvec(np.column_stack([angles, np.zeros(len(t_s))]))
-        sensor_to_world = sway * self._mount[sensor]
-        world_to_sensor = sensor_to_world.inv()
+        rates = amp * w[None, :] * np.cos(phase)  # (N, 2): sway rates about world x and y
+        world_to_sensor = self.sensor_to_world(t_s, sensor).inv()
         gravity_reaction = np.array([0.0, 0.0, STANDARD_GRAVITY_M_S2])
         acc = world_to_sensor.apply(gravity_reaction)
         gyr = world_to_sensor.apply(np.column_stack([rates, np.zeros(len(t_s))]))
