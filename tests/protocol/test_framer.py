@@ -56,6 +56,9 @@ def test_every_frame_between_garbage_is_recovered_in_order(segs, cuts):
     got = feed_in_chunks(framer, stream, cuts)
     assert got == expected
     assert framer.stats.frames_ok == len(expected)
+    whole = Framer()
+    whole.feed(stream)
+    assert whole.stats.as_dict() == framer.stats.as_dict()  # counters do not depend on chunking either
 
 
 @settings(max_examples=200, suppress_health_check=[HealthCheck.too_slow])
@@ -89,13 +92,16 @@ def test_frame_after_a_long_run_without_delimiter_is_still_recovered():
     junk = bytes(rng.randrange(1, 256) for _ in range(5000))
     sample = Sample(4, 10, 1000, (1, 2, 3), (4, 5, 6))
     stream = junk + encode_packet(sample)
-    framer = Framer()
-    got = feed_in_chunks(framer, stream, list(range(0, len(stream), 97)))
-    assert got == [sample]
-    assert framer.stats.oversize == 1
-    assert framer.stats.recovered == 1
-    assert framer.stats.bytes_discarded == len(junk)
-    assert framer.pending_bytes == 0
+    counters = []
+    for cuts in ([], list(range(0, len(stream), 97)), list(range(len(stream)))):
+        framer = Framer()
+        assert feed_in_chunks(framer, stream, cuts) == [sample]
+        assert framer.pending_bytes == 0
+        counters.append(framer.stats.as_dict())
+    # the counters, too, do not depend on how the stream was cut
+    assert counters[0] == counters[1] == counters[2]
+    assert counters[0]["oversize"] == counters[0]["recovered"] == counters[0]["resyncs"] == 1
+    assert counters[0]["bytes_discarded"] == len(junk)
 
 
 def test_sequence_gaps_duplicates_and_restarts_are_counted_per_sensor():

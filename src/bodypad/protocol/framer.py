@@ -104,9 +104,11 @@ class Framer:
         if isinstance(result, str):
             if not counted:
                 stats.resyncs += 1
+                if result == "oversize":
+                    stats.oversize += 1  # counted whether or not a frame is saved from its end
             recovered = self._recover_tail(piece)
             if recovered is None:
-                if not counted:
+                if not counted and result != "oversize":
                     setattr(stats, result, getattr(stats, result) + 1)
                 stats.bytes_discarded += len(piece) + 1
                 return
