@@ -41,6 +41,8 @@ def test_startup_measures_the_bias_while_the_user_keeps_still(name):
     assert st.phase is Phase.KEEP_STILL and "keep still" in st.message and 0 < st.still_progress < 1
     feed(sf, t[100:], acc[100:], gyr[100:])
     st = sf.status
+    # 2 s of rest are not enough for VQF's own estimate to come within 0.1 °/s of a 1.5 °/s bias: the
+    # still period's mean replaces it
     assert st.phase is Phase.RUNNING and st.bias_source == "startup" and st.ok, st.message
     # the seeded bias is within 0.002 rad/s (0.11 °/s) of the truth
     assert np.abs(np.array(st.bias_rad_s) - BIAS).max() < 0.002
@@ -56,7 +58,7 @@ def test_a_large_uncalibrated_bias_is_removed_and_start_up_drift_forgotten(name)
     start_up = int(2.5 * RATE)
     feed(sf, t[:start_up], acc[:start_up], gyr[:start_up])
     st = sf.status
-    assert st.phase is Phase.RUNNING
+    assert st.phase is Phase.RUNNING and st.bias_source == "startup"
     assert np.degrees(np.abs(np.array(st.bias_rad_s) - bias)).max() < 0.2
     # the tilt integrated while the bias was unknown (about 16 ° after 2 s) is gone once start-up completes
     up = np.array([0.0, 0.0, 1.0])

@@ -29,6 +29,12 @@ class HealthParams:
     still_acc_dev_m_s2: float = 0.6
     #: A still period whose mean rate exceeds this is slow motion, not bias, rad/s (≈ 10 °/s).
     bias_max_rad_s: float = 0.175
+    #: When start-up completes and the filter's "up" is further than this from the still period's mean
+    #: accelerometer direction (tilt integrated from an unknown bias), the filter restarts there, deg.
+    startup_realign_deg: float = 1.0
+    #: A filter's own bias estimate within this distance of the still period's mean is kept, rad/s
+    #: (≈ 0.1 °/s); a larger disagreement means it has not converged and the mean replaces it.
+    bias_agree_rad_s: float = 0.0017
     #: Give up waiting for a still start after this long and run with no measured bias, s.
     startup_timeout_s: float = 15.0
     #: A component at or beyond this fraction of the full-scale range counts as saturated.
@@ -53,7 +59,7 @@ class HealthParams:
     flag_hold_s: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("still_min_s", "still_gyr_dev_rad_s", "still_acc_dev_m_s2", "bias_max_rad_s",
+        for name in ("still_min_s", "startup_realign_deg", "bias_agree_rad_s", "still_gyr_dev_rad_s", "still_acc_dev_m_s2", "bias_max_rad_s",
                      "startup_timeout_s", "stuck_min_s", "acc_norm_tol_m_s2", "gravity_m_s2", "max_gap_s",
                      "max_acc_m_s2", "max_gyr_rad_s",
                      "stale_after_s", "flag_hold_s"):

@@ -319,21 +319,26 @@ class SensorFusion:
         self._acc_norm_rest = norm
         self._acc_norm_off = abs(norm - hp.gravity_m_s2) > hp.acc_norm_tol_m_s2
         starting = self._phase is H.Phase.KEEP_STILL
-        if self._bias_source == "none" or starting:
-            # At start-up the still period's mean is the best bias estimate there is (a filter's own
-            # estimate has had only this period to converge); later, a filter that estimates its bias
-            # (VQF) has been doing so while running and keeps its estimate.
-            own = self.filter.estimates_bias and not starting and self._no_still
-            bias = tuple(float(v) for v in self.filter.bias_rad_s) if own else (bx, by, bz)
+        # How far the filter's "up" is from the still period's mean accelerometer direction: the tilt
+        # integrated while the gyroscope bias was unknown (bias × start-up time).
+        qw, qx, qy, qz = (float(v) for v in self.filter.quat)
+        up = (2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
+        cos_tilt = (up[0] * ax + up[1] * ay + up[2] * az) / norm if norm > 0 else 1.0
+        drifted = starting and cos_tilt < math.cos(hp.startup_realign_deg * _DEG)
+        if self._bias_source == "none" or drifted:
+            # A filter that estimates its bias itself (VQF) keeps its estimate when it agrees with the
+            # still period's mean (or, after a start-up timeout, when there is no mean to compare);
+            # otherwise, and after a restart, the mean is the best estimate there is.
+            fx, fy, fz = (float(v) for v in self.filter.bias_rad_s)
+            agrees = math.sqrt((fx - bx) ** 2 + (fy - by) ** 2 + (fz - bz) ** 2) < hp.bias_agree_rad_s
+            own = self.filter.estimates_bias and not drifted and (self._no_still or agrees)
             # the residual spread of the mean is σ/√n; 0.1 °/s is a floor for temperature drift
             sigma = max(0.1 * _DEG, hp.still_gyr_dev_rad_s / math.sqrt(n))
-            if starting:
-                # What was integrated before the bias was known has drifted (bias × time): start the
-                # filter afresh at this still moment, so the inclination snaps to the accelerometer.
+            if drifted:
+                # start the filter afresh at this still moment: its inclination snaps to the accelerometer
                 self.filter.reset()
-                self.filter.seed_gyro_bias(bias, sigma)
-            elif not own:
-                self.filter.seed_gyro_bias(bias, sigma)
+            if not own:
+                self.filter.seed_gyro_bias((bx, by, bz), sigma)
             self._bias_source = "filter" if own else "startup"
             self._no_still = False
         if starting:

@@ -51,10 +51,10 @@ class VqfParams:
     rest_th_acc_m_s2: float = 0.5
     #: Initial bias uncertainty, °/s.
     bias_sigma_init_dps: float = 0.5
-    #: Largest gyroscope bias VQF will estimate, °/s. VQF's published default is 2 °/s, for calibrated
-    #: gyroscopes; consumer MEMS parts ship with zero-rate offsets of several °/s (MPU-6050: ±20 °/s,
-    #: PS-MPU-6000A §6.1), which the start-up still period measures and must be allowed to remove.
-    bias_clip_dps: float = 20.0
+    #: Largest gyroscope bias VQF will estimate, per axis, °/s (VQF's published default, for calibrated
+    #: gyroscopes). Consumer MEMS parts ship with zero-rate offsets of several °/s (MPU-6050: ±20 °/s,
+    #: PS-MPU-6000A §6.1): a larger bias measured at start-up and seeded raises the clip to 1.5 times it.
+    bias_clip_dps: float = 2.0
 
     def __post_init__(self) -> None:
         for name in ("tau_acc_s", "tau_mag_s", "rest_min_s", "rest_th_gyr_dps", "rest_th_acc_m_s2",
@@ -90,6 +90,7 @@ class VqfFilter(OrientationFilter):
     params: VqfParams
 
     def _derive(self, params: VqfParams) -> Mapping[str, Any]:
+        self._bias_clip_dps = params.bias_clip_dps
         self._vqf = _vqf.VQF(self.dt_s, **params.vqf_kwargs())
         # reused input buffers (VQF copies what it needs)
         self._gyr = np.zeros(3)
@@ -151,13 +152,27 @@ class VqfFilter(OrientationFilter):
         return self._vqf.getQuat9D() if self.use_mag else self._vqf.getQuat6D()
 
     def get_state(self) -> dict[str, Any]:
-        return {"vqf": copy.deepcopy(self._vqf.state)}
+        return {"vqf": copy.deepcopy(self._vqf.state), "bias_clip_dps": self._bias_clip_dps}
 
     def set_state(self, state: Mapping[str, Any]) -> None:
+        self._set_bias_clip(float(state.get("bias_clip_dps", self.params.bias_clip_dps)))
         self._vqf.state = copy.deepcopy(dict(state["vqf"]))
 
+    def _set_bias_clip(self, clip_dps: float) -> None:
+        """Rebuild VQF with another bias clip (it has no setter), carrying its state over."""
+        if clip_dps == self._bias_clip_dps:
+            return
+        state = self._vqf.state
+        self._vqf = _vqf.VQF(self.dt_s, **{**self.params.vqf_kwargs(), "biasClip": clip_dps})
+        self._vqf.state = state
+        self._bias_clip_dps = clip_dps
+
     def seed_gyro_bias(self, bias_rad_s: ArrayLike, sigma_rad_s: float) -> None:
-        self._vqf.setBiasEstimate(np.array(bias_rad_s, dtype=np.float64), float(sigma_rad_s))
+        bias = np.array(bias_rad_s, dtype=np.float64)
+        largest_dps = float(np.degrees(np.abs(bias).max()))
+        if largest_dps > self._bias_clip_dps:
+            self._set_bias_clip(1.5 * largest_dps)
+        self._vqf.setBiasEstimate(bias, float(sigma_rad_s))
 
     @property
     def bias_rad_s(self) -> NDArray[np.float64]:
