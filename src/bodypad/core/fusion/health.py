@@ -59,7 +59,8 @@ class HealthParams:
     flag_hold_s: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("still_min_s", "startup_realign_deg", "bias_agree_rad_s", "still_gyr_dev_rad_s", "still_acc_dev_m_s2", "bias_max_rad_s",
+        for name in ("still_min_s", "startup_realign_deg", "bias_agree_rad_s",
+                     "still_gyr_dev_rad_s", "still_acc_dev_m_s2", "bias_max_rad_s",
                      "startup_timeout_s", "stuck_min_s", "acc_norm_tol_m_s2", "gravity_m_s2", "max_gap_s",
                      "max_acc_m_s2", "max_gyr_rad_s",
                      "stale_after_s", "flag_hold_s"):
