@@ -142,3 +142,21 @@ def test_recorder_killed_with_sigkill_leaves_a_readable_session(tmp_path):
     # ~1.4 s were simulated before the kill; at most the last ~100 ms may be missing
     assert chunks[-1].t_s > 1.2
     assert framer.stats.frames_bad == 0 and len(packets) > 2000
+
+
+def test_validate_exits_0_for_the_shipped_profiles_and_1_with_one_line_per_error(tmp_path):
+    from pathlib import Path
+
+    profiles = sorted(str(p) for p in (Path(__file__).resolve().parents[1] / "profiles").glob("*.yaml"))
+    assert len(profiles) == 3
+    good = bodypad("validate", *profiles)
+    assert good.returncode == 0, good.stderr
+    assert good.stdout.count(": valid") == 3
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("bodypad_profile: 1\nrules:\n  - name: fire\n    when: {feature: right_hand.raisd, above: 1}\n"
+                      "    do: {key: space}\n")
+    bad = bodypad("validate", str(broken), *profiles)
+    assert bad.returncode == 1
+    errors = [line for line in bad.stderr.splitlines() if str(broken) in line]
+    assert len(errors) == 1 and "rules[0].when.feature" in errors[0] and "right_hand.raised" in errors[0]
+    assert "Traceback" not in bad.stderr

@@ -82,6 +82,13 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--quiet", action="store_true", help="no status lines, only the end-of-run summary")
     rec.set_defaults(func=cmd_record)
 
+    val = sub.add_parser("validate", help="check profiles against the schema", description=(
+        "Validate profile files; exit 0 when all are valid, 1 otherwise. Errors name the file, the line, "
+        "the path inside it, what was expected and what was found."))
+    val.add_argument("profiles", metavar="PROFILE", nargs="+", type=Path)
+    val.add_argument("--quiet", action="store_true", help="print only errors")
+    val.set_defaults(func=cmd_validate)
+
     ports = sub.add_parser("ports", help="list serial ports that may be bodypad receivers")
     ports.add_argument("--json", action="store_true", help="machine-readable output")
     ports.set_defaults(func=cmd_ports)
@@ -133,6 +140,17 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_record(args: argparse.Namespace) -> int:
     return _run_pipeline(args, args.output, overwrite=args.overwrite)
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from bodypad.rules import validate_files
+
+    ok, lines = validate_files([str(p) for p in args.profiles])
+    for line in lines:
+        if args.quiet and (": valid" in line or line.lstrip().startswith("warning:")):
+            continue
+        print(line, file=sys.stdout if ok else sys.stderr)
+    return EXIT_OK if ok else 1
 
 
 def cmd_ports(args: argparse.Namespace) -> int:

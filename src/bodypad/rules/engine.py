@@ -1,0 +1,348 @@
+"""The rule engine: a validated profile compiled once into handlers, run once per tick.
+
+``Engine(profile).update(features, t_s)`` returns the `bodypad.events` to send this tick. Around
+the handlers (`bodypad.rules.handlers`) the engine owns:
+
+- layers: only rules of the active layer (and rules without ``layers``) run; a rule leaving the
+  active layer is reset, so it releases what it holds;
+- pause: while paused only rules whose action is ``pause`` run (so a gesture can resume); every
+  other rule is reset when the pause starts;
+- recenter: the current values of the relative features (lean, twist, head angles: those marked
+  ``relative`` in the catalogue) become their zero; every rule then sees value minus that offset;
+- control actions fired by rules are applied after all rules ran, in rule order, so one tick is
+  one consistent snapshot;
+- sharing: two rules may hold the same key; it is pressed when the first takes it and released
+  when the last lets go (a `Press`/`Release` between is not sent twice);
+- one `MouseMove` per tick, the sum of every mouse rule's whole pixels.
+
+Hotkeys (`Engine.hotkeys`, key name -> action) are listened for by the runner, which calls
+`Engine.hotkey`; the engine itself reads no keyboard, clock or file.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import Any
+
+from bodypad.core.feature_catalog import FEATURES
+from bodypad.events import InputEvent, MouseMove, Neutral, Press, Release, SetAxis, SetHat, Tap
+from bodypad.rules import targets as T
+from bodypad.rules.frame import FeatureFrame, read_feature
+from bodypad.rules.handlers import Cooldown, Handler, compile_rule
+from bodypad.rules.model import Control, DigitalRule, Output, Profile
+
+_RELATIVE = frozenset(name for name, spec in FEATURES.items() if spec.relative)
+
+
+class _Recentered(Mapping[str, Any]):
+    """A read-only view of a frame with recenter offsets subtracted from relative number features."""
+
+    def __init__(self, frame: FeatureFrame, offsets: Mapping[str, float]) -> None:
+        self._frame = frame
+        self._offsets = offsets
+
+    def __getitem__(self, name: str) -> Any:
+        entry = self._frame[name]
+        offset = self._offsets.get(name)
+        if offset is None:
+            return entry
+        value, usable = read_feature(self._frame, name, "number")
+        return (value - offset, True) if usable else entry
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._frame)
+
+    def __len__(self) -> int:
+        return len(self._frame)
+
+
+class Engine:
+    """Runs one profile. Not thread-safe: call it from the pipeline thread only.
+
+    `offsets` carries recenter offsets over from a previous engine (a profile reload keeps them).
+    """
+
+    def __init__(self, profile: Profile, *, offsets: Mapping[str, float] | None = None) -> None:
+        self.profile = profile
+        groups: dict[str, Cooldown] = {}
+        self.handlers: list[Handler] = [
+            compile_rule(rule, groups.setdefault(rule.cooldown_group, Cooldown())
+                         if isinstance(rule, DigitalRule) and rule.cooldown_group else None)
+            for rule in profile.rules]
+        self.layer = profile.layers[0]
+        self.paused = False
+        self.offsets: dict[str, float] = dict(offsets or {})
+        self.recentered_at_s: float | None = None
+        self.t_s: float | None = None
+        self._frame: FeatureFrame = {}
+        self._holders: dict[str, set[str]] = {}
+        self._device_of, self._output_of = _routes(profile)
+
+    # ------------------------------------------------------------------ per tick
+    def update(self, features: FeatureFrame, t_s: float) -> list[InputEvent]:
+        """Run every enabled rule on this tick's features; the events to send, stamped `t_s`."""
+        self.t_s = t_s
+        self._frame = features
+        view: FeatureFrame = _Recentered(features, self.offsets) if self.offsets else features
+        events: list[InputEvent] = []
+        commands: list[Control] = []
+        for handler in self.handlers:
+            if not self._enabled(handler):
+                continue
+            events += self._arbitrate(handler.name, handler.update(view, t_s))
+            commands += handler.take_commands()
+        for command in commands:
+            events += self.command(command, t_s)
+        return _merge_mouse(events, t_s)
+
+    # ------------------------------------------------------------------ control
+    def command(self, control: Control, t_s: float | None = None) -> list[InputEvent]:
+        """Apply a control action now (from a rule or a hotkey); the release events it causes."""
+        t = self._time(t_s)
+        if control.command == "layer":
+            assert control.layer is not None
+            return self.set_layer(control.layer, t)
+        if control.command == "pause":
+            return self.pause(t)
+        if control.command == "resume":
+            return self.resume(t)
+        if control.command == "toggle_pause":
+            return self.resume(t) if self.paused else self.pause(t)
+        if control.command == "recenter":
+            self.recenter(t)
+            return []
+        raise ValueError(f"unknown control command {control.command!r}")
+
+    def set_layer(self, name: str, t_s: float | None = None) -> list[InputEvent]:
+        """Make `name` the active layer; rules that leave it are reset. Unknown names raise ValueError."""
+        if name not in self.profile.layers:
+            raise ValueError(f"layer {name!r} is not one of {', '.join(self.profile.layers)}")
+        before = [self._enabled(h) for h in self.handlers]
+        self.layer = name
+        return self._reset_disabled(before, self._time(t_s), f"layer {name}")
+
+    def pause(self, t_s: float | None = None) -> list[InputEvent]:
+        """Pause: every rule but the pause/resume rules is reset and stops running."""
+        if self.paused:
+            return []
+        before = [self._enabled(h) for h in self.handlers]
+        self.paused = True
+        return self._reset_disabled(before, self._time(t_s), "paused")
+
+    def resume(self, t_s: float | None = None) -> list[InputEvent]:
+        """Resume after a pause; rules start disarmed (each fires only after seeing its condition false)."""
+        self.paused = False
+        return []
+
+    def recenter(self, t_s: float | None = None) -> dict[str, float]:
+        """The current relative features (from the last frame) become zero; returns the new offsets."""
+        for name in _RELATIVE:
+            value, usable = read_feature(self._frame, name, "number")
+            if usable:
+                self.offsets[name] = value
+        self.recentered_at_s = self._time(t_s)
+        return dict(self.offsets)
+
+    @property
+    def hotkeys(self) -> dict[str, Control]:
+        """Keyboard key name -> control action, for the runner to listen for."""
+        return dict(self.profile.hotkeys)
+
+    def hotkey(self, key: str, t_s: float | None = None) -> list[InputEvent]:
+        """Run the action bound to `key` (any accepted spelling); [] when the key is not a hotkey."""
+        try:
+            canonical = T.keyboard_key(key)
+        except T.TargetError:
+            return []
+        control = self.profile.hotkeys.get(canonical)
+        return self.command(control, t_s) if control is not None else []
+
+    def release_all(self, t_s: float | None = None, reason: str = "rules reset") -> list[InputEvent]:
+        """Reset every rule and return one `Neutral` of everything (stop, profile switch)."""
+        t = self._time(t_s)
+        for handler in self.handlers:
+            handler.reset(t, reason)
+        self._holders.clear()
+        return [Neutral(None, reason, t)]
+
+    # ------------------------------------------------------------------ routing and state
+    def device_for(self, target: str) -> str | None:
+        """Which device (keyboard, mouse, gamepad) a target name of this profile belongs to."""
+        return self._device_of.get(target)
+
+    def split_by_device(self, events: Iterable[InputEvent]) -> dict[str, list[InputEvent]]:
+        """Events grouped by device (keyboard, mouse, gamepad). `Neutral(None)` goes to every device."""
+        devices = sorted(self.profile.devices)
+        return self._split(events, lambda target: self._device_of.get(target, "keyboard"), "mouse", devices)
+
+    def output_for(self, target: str, defaults: Mapping[str, str] | str) -> str:
+        """The output backend a target's events go to: the rule's `output`, else the default for its device.
+
+        `defaults` is one backend name for everything, or one per device (``{"keyboard": "pynput",
+        "mouse": "pynput", "gamepad": "gamepad"}``).
+        """
+        explicit = self._output_of.get(target)
+        if explicit is not None:
+            return explicit
+        device = self._device_of.get(target, "keyboard")
+        return defaults if isinstance(defaults, str) else defaults[device]
+
+    def split_by_output(self, events: Iterable[InputEvent],
+                        defaults: Mapping[str, str] | str) -> dict[str, list[InputEvent]]:
+        """Events grouped by output backend (see `output_for`), for a runner with several outputs.
+
+        Mouse motion goes to the first mouse rule's output; `Neutral(None)` to every output in use.
+        """
+        mouse = self._output_of.get("\0mouse") or (defaults if isinstance(defaults, str) else defaults["mouse"])
+        in_use = {self.output_for(target, defaults) for target in self._device_of}
+        if any(self._mouse_rules()):
+            in_use.add(mouse)
+        return self._split(events, lambda target: self.output_for(target, defaults), mouse, sorted(in_use))
+
+    def _mouse_rules(self) -> Iterator[Handler]:
+        return (h for h in self.handlers if h.rule.device == "mouse" and not isinstance(h.rule, DigitalRule))
+
+    @staticmethod
+    def _split(events: Iterable[InputEvent], key_of: Callable[[str], str], mouse_key: str,
+               keys: Iterable[str]) -> dict[str, list[InputEvent]]:
+        out: dict[str, list[InputEvent]] = {key: [] for key in keys}
+        for event in events:
+            if isinstance(event, MouseMove):
+                out.setdefault(mouse_key, []).append(event)
+            elif isinstance(event, Neutral):
+                if event.targets is None:
+                    for queue in out.values():
+                        queue.append(event)
+                    continue
+                groups: dict[str, list[str]] = {}
+                for target in event.targets:
+                    groups.setdefault(key_of(target), []).append(target)
+                for key, names in groups.items():
+                    out.setdefault(key, []).append(Neutral(tuple(names), event.reason, event.t_s))
+            elif isinstance(event, Press | Release | Tap | SetAxis | SetHat):
+                out.setdefault(key_of(event.target), []).append(event)
+        return out
+
+    @property
+    def held(self) -> list[str]:
+        """Targets held now (pressed keys and buttons, axes away from centre)."""
+        return sorted(self._holders)
+
+    def summary(self) -> str:
+        """One short line for the status output: profile, layer, pause, what is held."""
+        layer = f" layer {self.layer}" if len(self.profile.layers) > 1 else ""
+        paused = " PAUSED" if self.paused else ""
+        stale = sum(1 for h in self.handlers if h.stale)
+        stale_text = f", {stale} stale" if stale else ""
+        held = ", ".join(self.held) or "nothing"
+        return f"profile {self.profile.name}{layer}{paused}: holding {held}{stale_text}"
+
+    def state(self) -> dict[str, Any]:
+        """Plain, JSON-able state of the engine and every rule, for the viewer and the status line."""
+        rules = []
+        for handler in self.handlers:
+            entry = handler.state()
+            entry["enabled"] = self._enabled(handler)
+            rules.append(entry)
+        return {
+            "profile": self.profile.name, "source": self.profile.source, "layer": self.layer,
+            "layers": list(self.profile.layers), "paused": self.paused, "t_s": self.t_s, "held": self.held,
+            "offsets": {k: round(v, 4) for k, v in sorted(self.offsets.items())},
+            "recentered_at_s": self.recentered_at_s, "rules": rules,
+        }
+
+    # ------------------------------------------------------------------ internals
+    def _time(self, t_s: float | None) -> float:
+        if t_s is not None:
+            return t_s
+        return self.t_s if self.t_s is not None else 0.0
+
+    def _enabled(self, handler: Handler) -> bool:
+        rule = handler.rule
+        if rule.layers is not None and self.layer not in rule.layers:
+            return False
+        if self.paused:
+            return isinstance(rule, DigitalRule) and isinstance(rule.action, Control) and rule.action.command in (
+                "pause", "resume", "toggle_pause")
+        return True
+
+    def _reset_disabled(self, before: list[bool], t_s: float, reason: str) -> list[InputEvent]:
+        events: list[InputEvent] = []
+        for handler, was in zip(self.handlers, before, strict=True):
+            if was and not self._enabled(handler):
+                events += self._arbitrate(handler.name, handler.reset(t_s, f"rule {handler.name!r}: {reason}"))
+        return events
+
+    def _arbitrate(self, owner: str, events: list[InputEvent]) -> list[InputEvent]:
+        """Pass events through the shared-hold bookkeeping: first press and last release only."""
+        out: list[InputEvent] = []
+        for event in events:
+            if isinstance(event, Press):
+                holders = self._holders.setdefault(event.target, set())
+                if not holders:
+                    out.append(event)
+                holders.add(owner)
+            elif isinstance(event, Release):
+                if self._let_go(owner, event.target):
+                    out.append(event)
+            elif isinstance(event, Neutral) and event.targets is not None:
+                freed = tuple(t for t in event.targets if self._let_go(owner, t))
+                if freed:
+                    out.append(Neutral(freed, event.reason, event.t_s))
+            elif isinstance(event, SetAxis):
+                if event.value != 0.0:
+                    self._holders.setdefault(event.target, set()).add(owner)
+                else:
+                    self._let_go(owner, event.target)
+                out.append(event)
+            else:
+                out.append(event)
+        return out
+
+    def _let_go(self, owner: str, target: str) -> bool:
+        """Drop `owner` from `target`'s holders; True when nobody holds it any more (and someone did)."""
+        holders = self._holders.get(target)
+        if holders is None or owner not in holders:
+            return False
+        holders.discard(owner)
+        if holders:
+            return False
+        del self._holders[target]
+        return True
+
+
+def _merge_mouse(events: list[InputEvent], t_s: float) -> list[InputEvent]:
+    moves = [e for e in events if isinstance(e, MouseMove)]
+    if len(moves) <= 1:
+        return events
+    merged = MouseMove(sum(m.dx_px for m in moves), sum(m.dy_px for m in moves), t_s)
+    out: list[InputEvent] = []
+    placed = False
+    for event in events:
+        if isinstance(event, MouseMove):
+            if not placed:
+                out.append(merged)
+                placed = True
+        else:
+            out.append(event)
+    return out
+
+
+def _routes(profile: Profile) -> tuple[dict[str, str], dict[str, str]]:
+    """target -> device, and target -> explicit output (``"\\0mouse"`` for relative mouse motion)."""
+    devices: dict[str, str] = {}
+    outputs: dict[str, str] = {}
+    for rule in profile.rules:
+        if isinstance(rule, DigitalRule):
+            if not isinstance(rule.action, Output):
+                continue
+            target = rule.action.target
+            devices[target] = rule.action.device
+        elif rule.device == "gamepad":
+            target = rule.target
+            devices[target] = "gamepad"
+        else:
+            target = "\0mouse"
+        if rule.output is not None:
+            outputs.setdefault(target, rule.output)
+    return devices, outputs

@@ -1,0 +1,1 @@
+"""Profiles, validation and the rule engine."""

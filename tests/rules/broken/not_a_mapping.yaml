@@ -1,0 +1,2 @@
+- bodypad_profile: 1
+- rules: []
