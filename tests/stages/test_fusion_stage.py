@@ -40,11 +40,12 @@ def test_standing_body_gives_gravity_aligned_orientations(filter_name):
     out = last.value
     assert set(out.quat) == set(range(10))
     # against the sim's noise-free truth: where world "up" lies in each sensor's frame (inclination)
-    body = open_source("sim://still?speed=max&duration_s=4")._body
+    truth = open_source("sim://still?speed=max&duration_s=4").simulation.truth(np.array([out.t_s]))
+    up = np.array([0.0, 0.0, 1.0])
     errors = []
     for sid, q in out.quat.items():
-        true_up = body.sensor_to_world(np.array([out.t_s]), sid).inv().apply([0.0, 0.0, 1.0])[0]
-        est_up = quat.rotate(quat.conjugate(q), np.array([0.0, 0.0, 1.0]))
+        true_up = quat.rotate(quat.conjugate(truth.sensor_quat[0, sid]), up)
+        est_up = quat.rotate(quat.conjugate(q), up)
         errors.append(np.degrees(np.arccos(np.clip(np.dot(true_up, est_up), -1, 1))))
     # postural sway leaks into the bias estimates (a 2 s mean of a 0.2-0.4 Hz sway is not zero, and VQF's
     # rest detection takes sway for rest): up to about 1.6 deg of tilt error is seen, 2 deg is the bound
