@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from bodypad.core.skeleton import rotate
-from bodypad.sim import quaternions as Q
+from bodypad.core import quat as Q
+from bodypad.core.quat import rotate
 from bodypad.sim.placement import PAPER_PLACEMENT, Placement
 from bodypad.sim.scenario import ScenarioMotion, load_scenario, parse_scenario
 from bodypad.sim.simulation import Simulation

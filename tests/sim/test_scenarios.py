@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 import yaml
 
-from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX, rotate
+from bodypad.core.quat import rotate
+from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
 from bodypad.sim import ScenarioError, builtin_names, describe_actions
 from bodypad.sim.actions import ACTIONS
 from bodypad.sim.scenario import ScenarioMotion, load_scenario, parse_scenario, read_scenario

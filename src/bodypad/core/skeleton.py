@@ -40,6 +40,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from bodypad.core.quat import rotate
+
 Array = NDArray[np.float64]
 
 JOINTS: tuple[str, ...] = (
@@ -214,16 +216,6 @@ def cross(a: Array, b: Array) -> Array:
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def rotate(q: ArrayLike, v: ArrayLike) -> Array:
-    """``q ⊗ (0, v) ⊗ q⁻¹`` for unit quaternions `q` (..., 4) scalar-first and vectors `v` (..., 3)."""
-    q = np.asarray(q, dtype=np.float64)
-    v = np.asarray(v, dtype=np.float64)
-    w = q[..., :1]
-    u = q[..., 1:]
-    t = 2.0 * cross(u, v)
-    return v + w * t + cross(u, t)
 
 
 def forward_kinematics(pelvis_m: ArrayLike, segment_quat: ArrayLike, rest_vectors_m: ArrayLike) -> Array:

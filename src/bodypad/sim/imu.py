@@ -22,10 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from bodypad.core.skeleton import SEGMENT_INDEX, SEGMENT_PARENT_JOINT, cross, rotate
+from bodypad.core.quat import conjugate, multiply, rotate
+from bodypad.core.skeleton import SEGMENT_INDEX, SEGMENT_PARENT_JOINT, cross
 from bodypad.protocol.scaling import STANDARD_GRAVITY_M_S2
 from bodypad.sim.motion import Kinematics
-from bodypad.sim.quaternions import conjugate, multiply
 
 Array = NDArray[np.float64]
 

@@ -20,8 +20,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from bodypad.core.quat import conjugate, multiply, to_rotvec
 from bodypad.core.skeleton import Skeleton
-from bodypad.sim.quaternions import conjugate, multiply, to_rotvec
 
 Array = NDArray[np.float64]
 

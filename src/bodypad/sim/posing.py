@@ -31,9 +31,10 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from bodypad.core.quat import from_axis_angle as axis_angle
+from bodypad.core.quat import from_matrix, from_rotvec, multiply, rotate
 from bodypad.core.skeleton import SEGMENT_INDEX, SEGMENTS, Skeleton, cross
 from bodypad.sim.motion import Pose
-from bodypad.sim.quaternions import axis_angle, from_matrix, from_rotvec, multiply, rotate
 
 Array = NDArray[np.float64]
 
