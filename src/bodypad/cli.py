@@ -51,6 +51,21 @@ def _filter_name(text: str) -> str:
     return text
 
 
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--port takes a TCP port number (0-65535), not {text!r}") from None
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"--port must be within 0-65535, not {value}")
+    return value
+
+
+def _add_viewer_flags(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--viewer", action="store_true", help="serve the live skeleton page on 127.0.0.1")
+    parser.add_argument("--port", type=_port, default=8765, metavar="N", help="viewer port (0 picks a free one)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="bodypad",
@@ -70,7 +85,42 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--record", metavar="FILE", type=Path, help="also record the session to FILE (.bpr)")
     run.add_argument("--summary", metavar="FILE", type=Path, help="write the end-of-run summary as JSON to FILE")
     run.add_argument("--quiet", action="store_true", help="no status lines, only the end-of-run summary")
+    run.add_argument("--profile", metavar="FILE",
+                     help="run the profile's rules on the features (fps, flight, powerpoint or a .yaml path); "
+                     "hot-reloaded when the file changes")
+    run.add_argument("--output", metavar="NAME",
+                     help="where the rules' events go: log (default), record, pynput, uinput, gamepad, vgamepad")
+    _add_viewer_flags(run)
     run.set_defaults(func=cmd_run)
+
+    view = sub.add_parser("view", help="show a source live in the browser (sends no input)", description=(
+        "Read sensors from SOURCE_URL, pose the skeleton and serve the live page on 127.0.0.1."))
+    view.add_argument("source", metavar="SOURCE_URL")
+    view.add_argument("--port", type=_port, default=8765, metavar="N", help="viewer port (0 picks a free one)")
+    view.add_argument("--duration", type=_duration, metavar="SECONDS", help="stop cleanly after this long")
+    view.add_argument("--fusion", metavar="FILTER", default="vqf", type=_filter_name,
+                      help="orientation filter: vqf (default), paper-ekf, paper-alg2")
+    view.add_argument("--summary", metavar="FILE", type=Path, help="write the end-of-run summary as JSON to FILE")
+    view.add_argument("--quiet", action="store_true", help="no status lines, only the end-of-run summary")
+    view.set_defaults(func=cmd_view, viewer=True)
+
+    demo = sub.add_parser("demo", help="the simulator through a shipped profile, events printed as JSON lines",
+                          description="Play the simulator's demo scenario for a shipped profile through the whole "
+                          "pipeline (features, rules) with the log output: nothing is sent to the desktop.")
+    demo.add_argument("which", nargs="?", default="fps", choices=sorted(DEMOS),
+                      help="fps (default), flight or slides")
+    demo.add_argument("--speed", metavar="X", default="1",
+                      help="times real time, or max for as fast as possible (default 1)")
+    demo.add_argument("--duration", type=_duration, metavar="SECONDS", help="stop cleanly after this long")
+    demo.add_argument("--quiet", action="store_true", help="no status lines, only the end-of-run summary")
+    demo.add_argument("--no-viewer", dest="viewer", action="store_false", help="do not serve the live page")
+    demo.add_argument("--port", type=_port, default=8765, metavar="N", help="viewer port (0 picks a free one)")
+    demo.set_defaults(func=cmd_demo, viewer=True)
+
+    feats = sub.add_parser("features", help="list the posture features a profile can use",
+                           description="The feature catalogue: name, kind (number, bool, event), unit, meaning.")
+    feats.add_argument("--json", action="store_true", help="machine-readable output")
+    feats.set_defaults(func=cmd_features)
 
     rec = sub.add_parser("record", help="record a source to a session file", description=(
         "Record raw frames with host receive times to FILE; replay it with replay://FILE."))
@@ -115,12 +165,31 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
     def show(status: dict[str, Any]) -> None:
         print(status_line(status), file=sys.stderr, flush=True)
 
-    stages = []
-    if getattr(args, "fusion", None):
+    stages: list[Any] = []
+    profile = getattr(args, "profile", None) if args.command in ("run", "demo") else None
+    if profile is not None:
+        stages = build_stages(source, profile, getattr(args, "output", None), fusion=args.fusion,
+                              truth_skeleton=getattr(args, "truth_skeleton", False),
+                              on_report=lambda line: print(f"bodypad: {line}", file=sys.stderr, flush=True))
+    elif args.command == "run" and args.output is not None:
+        raise UsageError("--output needs --profile: the profile's rules make the events the output sends")
+    elif getattr(args, "fusion", None):
         from bodypad.stages.fusion import FusionStage
 
         stages.append(FusionStage(args.fusion))
+        if getattr(args, "viewer", False) and (skeleton := skeleton_stage_class()) is not None:
+            stages.append(skeleton())
+    server = viewer = None
+    if getattr(args, "viewer", False):
+        from bodypad.viewer import ViewerServer, add_viewer
+
+        server = ViewerServer(port=args.port).start()
+        viewer = add_viewer(stages, server)
     pipeline = Pipeline(source, stages, recorder=recorder, on_status=None if args.quiet else show)
+    if server is not None and viewer is not None:
+        viewer.attach(pipeline)
+        pipeline.add_shutdown_hook(server.close)
+        print(f"bodypad: viewer on {server.url}", file=sys.stderr, flush=True)
     with _stop_on_signals(pipeline.stop):
         summary = pipeline.run(duration_s=args.duration).as_dict()
     for line in summary_lines(summary):
@@ -136,6 +205,105 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
 
 def cmd_run(args: argparse.Namespace) -> int:
     return _run_pipeline(args, args.record)
+
+
+#: `bodypad demo NAME` -> (simulator scenario, shipped profile).
+DEMOS = {"fps": ("fps-demo", "fps"), "flight": ("flight-demo", "flight"), "slides": ("slides-demo", "powerpoint")}
+
+#: Seconds of standing still a demo plays after its scenario's last scripted step.
+DEMO_TAIL_S = 2.0
+
+def skeleton_stage_class() -> type | None:
+    """The skeleton stage (`bodypad.stages.skeleton.SkeletonStage`), or None while it does not exist."""
+    try:
+        from bodypad.stages.skeleton import SkeletonStage
+    except ImportError:
+        return None
+    return SkeletonStage  # type: ignore[no-any-return]
+
+
+def build_stages(source: Any, profile: str, output: str | None, *, fusion: str = "vqf",
+                 truth_skeleton: bool = False, on_report: Callable[[str], None] | None = None,
+                 backend: Any = None) -> list[Any]:
+    """The stages of a profile run: fusion -> skeleton -> features -> rules -> output.
+
+    `profile` is a shipped name (fps, flight, powerpoint) or a path; `output` a backend name (None:
+    the profile's ``output``, else `bodypad.outputs.DEFAULT_BACKEND`), or give a built `backend`.
+    With `truth_skeleton` (simulated sources only) the simulator's ground-truth pose replaces
+    fusion and skeleton (`bodypad.stages.features.TruthPoseStage`).
+    """
+    from bodypad.outputs import DEFAULT_BACKEND, OutputStage, create_backend
+    from bodypad.rules import RulesStage, load_profile, shipped_profile
+    from bodypad.rules.shipped import SHIPPED
+    from bodypad.stages.features import FeaturesStage, TruthPoseStage
+
+    path = Path(profile)
+    if not path.exists() and profile.removesuffix(".yaml") in SHIPPED:
+        path = shipped_profile(profile)
+    loaded = load_profile(path)  # validated before anything runs (errors name file and path)
+    stages: list[Any] = []
+    if truth_skeleton:
+        simulation = getattr(source, "simulation", None)
+        if simulation is None:
+            raise UsageError("the ground-truth skeleton needs a simulated source (sim://NAME)")
+        stages.append(TruthPoseStage(simulation))
+    else:
+        skeleton = skeleton_stage_class()
+        if skeleton is None:
+            raise UsageError("--profile needs the skeleton stage (bodypad.stages.skeleton), which this build "
+                             "does not have yet")
+        from bodypad.stages.fusion import FusionStage
+
+        stages += [FusionStage(fusion), skeleton()]
+    if backend is None:
+        backend = create_backend(output or loaded.output or DEFAULT_BACKEND)
+    stages += [FeaturesStage(), RulesStage(path, on_report=on_report), OutputStage(backend)]
+    return stages
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    scenario, profile = DEMOS[args.which]
+    speed = args.speed
+    if speed != "max":
+        try:
+            if not float(speed) > 0:
+                raise ValueError
+        except ValueError:
+            raise UsageError(f"--speed takes a positive number or max, not {speed!r}") from None
+    from bodypad.sim.scenario import read_scenario
+
+    scripted_s = sum(step.duration_s for step in read_scenario(scenario).steps if step.duration_s != float("inf"))
+    args.source = f"sim://{scenario}?speed={speed}&duration_s={scripted_s + DEMO_TAIL_S:g}"
+    args.profile, args.output, args.fusion = profile, "log", "vqf"
+    # The skeleton stage stays uncalibrated (all segments stale) until a calibration routine ran, which the
+    # demo scenarios do not contain: the demo poses the body from the simulator's ground truth.
+    args.truth_skeleton = True
+    if not args.quiet:
+        print("bodypad demo: posing the body from the simulator's ground truth (fusion and skeleton bypassed)",
+              file=sys.stderr)
+    args.record = None
+    args.summary = None
+    return _run_pipeline(args, None)
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    return _run_pipeline(args, None)
+
+
+def cmd_features(args: argparse.Namespace) -> int:
+    from bodypad.core.feature_catalog import FEATURES, catalog_lines
+
+    if args.json:
+        print(json.dumps([{"name": s.name, "kind": s.kind, "unit": s.unit, "description": s.description,
+                           "relative": s.relative, "limits": list(s.limits) if s.limits else None}
+                          for s in FEATURES.values()]))
+    else:
+        try:
+            for line in catalog_lines():
+                print(line)
+        except BrokenPipeError:  # `bodypad features | head`: the reader has what it wanted
+            sys.stderr.close()
+    return EXIT_OK
 
 
 def cmd_record(args: argparse.Namespace) -> int:

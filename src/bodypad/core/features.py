@@ -1,0 +1,343 @@
+"""Posture features: every feature of `bodypad.core.feature_catalog`, computed from one `Pose`.
+
+`compute_features(pose, state, params)` returns this tick's frame (feature name ->
+`FeatureValue(value, fresh)`, exactly the catalogue's names) and the state to pass on the next tick
+(the previous hand positions for the swipe velocity, swipe strokes, the raised-hand hysteresis).
+Pure: no clock, no I/O; time comes from `Pose.t_s` (seconds, source clock).
+
+Frames and signs (DESIGN.md "Conventions", catalogue docstring): world z up; the body's heading
+frame is the chest's heading about world z (`heading_deg`), with forward ``f = (cos h, sin h, 0)``
+and left ``l = (-sin h, cos h, 0)``.
+
+- Lean (chest segment): the chest's up axis ``u = R_chest·z`` written in the heading frame,
+  ``roll = atan2(-u·l, u·z)`` (positive leaning right: a right-hand rotation about forward takes
+  up towards -left), ``pitch = atan2(u·f, u·z)`` (positive leaning forward: about the left axis).
+- Twist: chest heading minus pelvis heading, wrapped to (-180, 180], positive to the left. The
+  pelvis heading comes from the pelvis segments when a sensor drives them, else from the thighs
+  (the paper's placement has no pelvis sensor, §IV).
+- Turn rate: the chest's angular velocity about world z (`Pose.segment_rate_rad_s`), deg/s, left +.
+- Head: the head relative to the chest, ``q_chest* ⊗ q_head``, as intrinsic z-y-x angles
+  (yaw about up, left +; pitch about left, looking down +; roll about forward, right shoulder +).
+- Hands (joint positions): wrist height above the head joint and the shoulder (m); raised with
+  hysteresis on the height above the head; elevation = angle of shoulder->elbow from straight
+  down (deg); forward reach = (wrist - shoulder)·f (m); hands distance between the wrists (m).
+- Swipe: the wrist's lateral position relative to the chest joint along the user's right
+  (``-l``), differentiated between ticks and low-passed (`FeatureParams.swipe_smoothing_s`);
+  positive towards the user's right, as on a screen. A stroke starts when the speed passes
+  `swipe_start_speed_m_s`; a swipe event fires once per stroke when its travel reaches
+  `swipe_min_travel_m` and its peak speed `swipe_min_peak_speed_m_s`. A stroke opposite to a swipe
+  that starts within `swipe_return_s` of it is the hand coming back and fires nothing.
+- Legs and gait: from `Pose.gait` (paper §III-F, Algorithm 3): step = heel strikes since the
+  previous pose, stance = phase, walking and cadence as the gait state says, airborne = both legs
+  in swing. Crouch = knee flexion (angle between thigh and shin, joint positions) of the straighter
+  leg, deg.
+
+Relative features (lean, twist, head angles) are measured from `NeutralPosture` in the state:
+zero by default (the calibrated N-pose is the neutral); `recenter(state)` makes the angles of the
+last tick the new neutral. (A profile's ``recenter`` action is applied by the rule engine on top,
+as offsets on the frame values.)
+
+Freshness: a feature is fresh when every segment it reads was driven by a live, calibrated sensor
+this tick (`Pose.segment_fresh`; the clavicles count as the chest, rigid with it), and, for gait
+features, when `Pose.gait` is present. With `FeatureParams.rom_flag_stale` a segment outside its
+range of motion (`Pose.rom_flagged`, paper §III-D) also makes its features stale.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field, replace
+from typing import NamedTuple
+
+import numpy as np
+
+from bodypad.core.feature_catalog import FEATURES
+from bodypad.core.pose import Pose
+from bodypad.core.quat import conjugate, multiply, to_matrix
+from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
+
+SIDES = ("left", "right")
+
+_J = JOINT_INDEX
+_S = SEGMENT_INDEX
+#: Segments without a sensor of their own that move rigidly with another (skeleton module docstring).
+_RIGID_WITH = {"left_clavicle": "chest", "right_clavicle": "chest"}
+
+
+class FeatureValue(NamedTuple):
+    """One feature's value this tick and whether it can be trusted (`bodypad.rules.frame.Feature` shape)."""
+
+    value: float | int | bool
+    fresh: bool
+
+
+@dataclass(frozen=True, slots=True)
+class FeatureParams:
+    """Tunables of the feature computation, with units."""
+
+    #: A hand is ``raised`` once the wrist is this far above the head joint, m ...
+    raised_above_head_m: float = 0.10
+    #: ... and stays raised until it drops below this, m (hysteresis).
+    raised_release_m: float = 0.05
+    #: Time constant of the first-order low-pass on the swipe velocity, s.
+    swipe_smoothing_s: float = 0.03
+    #: Lateral wrist speed that starts a stroke (and below half of which it ends), m/s.
+    swipe_start_speed_m_s: float = 0.4
+    #: Lateral travel of a stroke that makes it a swipe, m.
+    swipe_min_travel_m: float = 0.30
+    #: Peak lateral speed a stroke must reach to be a swipe, m/s.
+    swipe_min_peak_speed_m_s: float = 1.2
+    #: A swipe moves sideways: its rise or drop (wrist height against the shoulder) may be at most this
+    #: fraction of its lateral travel (raising the arm to start, or dropping it after, is no swipe).
+    swipe_max_rise_ratio: float = 0.5
+    #: A stroke opposite to a swipe starting within this time after it is the return, not a swipe, s.
+    swipe_return_s: float = 0.8
+    #: A gap between poses longer than this restarts the velocity estimate (no velocity across it), s.
+    max_gap_s: float = 0.25
+    #: Treat segments flagged outside their range of motion as stale.
+    rom_flag_stale: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class NeutralPosture:
+    """The zero of the relative features, degrees (absolute angles measured at the neutral posture)."""
+
+    lean_roll_deg: float = 0.0
+    lean_pitch_deg: float = 0.0
+    twist_deg: float = 0.0
+    head_yaw_deg: float = 0.0
+    head_pitch_deg: float = 0.0
+    head_roll_deg: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class HandState:
+    """One hand's memory between ticks: lateral position (m, + right), smoothed velocity (m/s),
+    the current stroke (direction +1/-1, 0 none; start position m; peak speed m/s; fired), the
+    last swipe (direction, time s) and the raised hysteresis."""
+
+    lateral_m: float | None = None
+    velocity_m_s: float = 0.0
+    stroke_dir: int = 0
+    stroke_start_m: float = 0.0
+    stroke_start_z_m: float = 0.0
+    height_m: float = 0.0
+    stroke_peak_m_s: float = 0.0
+    stroke_fired: bool = False
+    stroke_is_return: bool = False
+    last_swipe_dir: int = 0
+    last_swipe_t_s: float = -math.inf
+    raised: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class FeatureState:
+    """What `compute_features` carries from one tick to the next."""
+
+    t_s: float | None = None
+    neutral: NeutralPosture = field(default_factory=NeutralPosture)
+    #: The absolute (not neutral-relative) angles of the last tick, for `recenter`; None before any.
+    last_absolute: NeutralPosture | None = None
+    left: HandState = field(default_factory=HandState)
+    right: HandState = field(default_factory=HandState)
+
+
+def initial_state(neutral: NeutralPosture | None = None) -> FeatureState:
+    """The state before the first pose, with an optional neutral posture."""
+    return FeatureState(neutral=neutral or NeutralPosture())
+
+
+def recenter(state: FeatureState) -> FeatureState:
+    """The last tick's absolute angles become the neutral posture (unchanged before any tick)."""
+    if state.last_absolute is None:
+        return state
+    return replace(state, neutral=state.last_absolute)
+
+
+# --------------------------------------------------------------------------------------- geometry
+def wrap_deg(angle_deg: float) -> float:
+    """An angle wrapped to (-180, 180], degrees."""
+    wrapped = math.fmod(angle_deg + 180.0, 360.0)
+    if wrapped <= 0.0:
+        wrapped += 360.0
+    return wrapped - 180.0
+
+
+def heading_deg(q: np.ndarray) -> float:
+    """Heading about world z of a segment-to-world quaternion (w, x, y, z), degrees, left (CCW) +.
+
+    From the decomposition ``q = q_heading ⊗ q_tilt`` with ``q_tilt`` about a horizontal axis:
+    heading = ``2·atan2(z, w)`` (`bodypad.core.quat.heading_inclination`).
+    """
+    return wrap_deg(math.degrees(2.0 * math.atan2(float(q[3]), float(q[0]))))
+
+
+def lean_deg(q_chest: np.ndarray) -> tuple[float, float, float]:
+    """``(roll, pitch, heading)`` of the chest, degrees: roll right +, pitch forward +, heading left +."""
+    h = heading_deg(q_chest)
+    m = to_matrix(q_chest)
+    up = m[:, 2]
+    hr = math.radians(h)
+    f = (math.cos(hr), math.sin(hr))
+    left = (-math.sin(hr), math.cos(hr))
+    u_f = up[0] * f[0] + up[1] * f[1]
+    u_l = up[0] * left[0] + up[1] * left[1]
+    return math.degrees(math.atan2(-u_l, up[2])), math.degrees(math.atan2(u_f, up[2])), h
+
+
+def zyx_deg(q: np.ndarray) -> tuple[float, float, float]:
+    """Intrinsic z-y-x angles ``(yaw, pitch, roll)`` in degrees of ``R = Rz(yaw)·Ry(p)·Rx(roll)``,
+    with pitch reported positive looking down: the rotation about +y that takes forward (x) down."""
+    m = to_matrix(q)
+    yaw = math.atan2(m[1, 0], m[0, 0])
+    pitch = math.asin(max(-1.0, min(1.0, -m[2, 0])))
+    roll = math.atan2(m[2, 1], m[2, 2])
+    return math.degrees(yaw), math.degrees(pitch), math.degrees(roll)
+
+
+def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between two vectors, degrees, in [0, 180] (0 for a zero vector)."""
+    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    if na < 1e-9 or nb < 1e-9:
+        return 0.0
+    return math.degrees(math.acos(max(-1.0, min(1.0, float(np.dot(a, b)) / (na * nb)))))
+
+
+def _circular_mean_deg(angles: Iterable[float]) -> float:
+    values = [math.radians(a) for a in angles]
+    return math.degrees(math.atan2(sum(math.sin(v) for v in values), sum(math.cos(v) for v in values)))
+
+
+# --------------------------------------------------------------------------------------- features
+def compute_features(pose: Pose, state: FeatureState | None = None,
+                     params: FeatureParams | None = None) -> tuple[dict[str, FeatureValue], FeatureState]:
+    """Every catalogue feature for `pose`, and the state for the next tick (module docstring)."""
+    state = state if state is not None else FeatureState()
+    p = params if params is not None else FeatureParams()
+    sensed = np.asarray(pose.segment_fresh, dtype=bool).copy()
+    if p.rom_flag_stale:
+        sensed &= ~np.asarray(pose.rom_flagged, dtype=bool)
+
+    def fresh(*segments: str) -> bool:
+        return all(bool(sensed[_S[_RIGID_WITH.get(s, s)]]) for s in segments)
+
+    quat = np.asarray(pose.segment_quat, dtype=np.float64)
+    joint = np.asarray(pose.joint_m, dtype=np.float64)
+    out: dict[str, FeatureValue] = {}
+    n = state.neutral
+
+    # torso ---------------------------------------------------------------------------------
+    chest_ok = fresh("chest")
+    roll, pitch, chest_heading = lean_deg(quat[_S["chest"]])
+    out["torso.lean_roll_deg"] = FeatureValue(roll - n.lean_roll_deg, chest_ok)
+    out["torso.lean_pitch_deg"] = FeatureValue(pitch - n.lean_pitch_deg, chest_ok)
+    if fresh("left_pelvis") or fresh("right_pelvis"):
+        pelvis_from = [s for s in ("left_pelvis", "right_pelvis") if fresh(s)]
+    else:
+        pelvis_from = [s for s in ("left_thigh", "right_thigh") if fresh(s)]
+    if not pelvis_from:  # nothing sensed: use what the pose has, marked stale
+        pelvis_from = ["left_pelvis", "right_pelvis"]
+    pelvis_heading = _circular_mean_deg(heading_deg(quat[_S[s]]) for s in pelvis_from)
+    twist = wrap_deg(chest_heading - pelvis_heading)
+    twist_ok = chest_ok and all(fresh(s) for s in pelvis_from)
+    out["torso.twist_deg"] = FeatureValue(wrap_deg(twist - n.twist_deg), twist_ok)
+    rate = np.asarray(pose.segment_rate_rad_s, dtype=np.float64)[_S["chest"]]
+    out["torso.turn_rate_deg_s"] = FeatureValue(math.degrees(float(rate[2])), chest_ok)
+
+    # head ----------------------------------------------------------------------------------
+    head_ok = fresh("head", "chest")
+    yaw, hpitch, hroll = zyx_deg(multiply(conjugate(quat[_S["chest"]]), quat[_S["head"]]))
+    out["head.yaw_deg"] = FeatureValue(wrap_deg(yaw - n.head_yaw_deg), head_ok)
+    out["head.pitch_deg"] = FeatureValue(hpitch - n.head_pitch_deg, head_ok)
+    out["head.roll_deg"] = FeatureValue(wrap_deg(hroll - n.head_roll_deg), head_ok)
+
+    # hands ---------------------------------------------------------------------------------
+    hr = math.radians(chest_heading)
+    forward = np.array([math.cos(hr), math.sin(hr), 0.0])
+    right_axis = np.array([math.sin(hr), -math.cos(hr), 0.0])
+    dt = None if state.t_s is None else pose.t_s - state.t_s
+    hands: dict[str, HandState] = {}
+    for side in SIDES:
+        arm_ok = fresh("chest", f"{side}_clavicle", f"{side}_upper_arm", f"{side}_forearm")
+        wrist = joint[_J[f"{side}_wrist"]]
+        shoulder = joint[_J[f"{side}_shoulder"]]
+        elbow = joint[_J[f"{side}_elbow"]]
+        h = f"{side}_hand"
+        above_head = float(wrist[2] - joint[_J["head"], 2])
+        above_ok = arm_ok and fresh("head")
+        out[f"{h}.height_above_head_m"] = FeatureValue(above_head, above_ok)
+        out[f"{h}.height_above_shoulder_m"] = FeatureValue(float(wrist[2] - shoulder[2]), arm_ok)
+        prev = getattr(state, side)
+        raised = above_head >= (p.raised_release_m if prev.raised else p.raised_above_head_m)
+        out[f"{h}.raised"] = FeatureValue(raised, above_ok)
+        out[f"{h}.elevation_deg"] = FeatureValue(_angle_deg(elbow - shoulder, np.array([0.0, 0.0, -1.0])), arm_ok)
+        out[f"{h}.forward_reach_m"] = FeatureValue(float(np.dot(wrist - shoulder, forward)), arm_ok)
+        lateral = float(np.dot(wrist - joint[_J["chest"]], right_axis))
+        height = float(wrist[2] - shoulder[2])
+        hand, count_left, count_right = _swipe(prev, lateral, height, arm_ok, pose.t_s, dt, p)
+        hands[side] = replace(hand, raised=raised if above_ok else prev.raised)
+        out[f"{h}.swipe_velocity_m_s"] = FeatureValue(hand.velocity_m_s, arm_ok)
+        out[f"{h}.swipe_left"] = FeatureValue(count_left, arm_ok)
+        out[f"{h}.swipe_right"] = FeatureValue(count_right, arm_ok)
+    both_arms = all(fresh("chest", f"{s}_upper_arm", f"{s}_forearm") for s in SIDES)
+    distance = float(np.linalg.norm(joint[_J["left_wrist"]] - joint[_J["right_wrist"]]))
+    out["hands.distance_m"] = FeatureValue(distance, both_arms)
+
+    # legs and gait -------------------------------------------------------------------------
+    gait = pose.gait
+    legs_ok = fresh("left_thigh", "left_shin", "right_thigh", "right_shin")
+    for side in SIDES:
+        leg = None if gait is None else getattr(gait, side)
+        leg_ok = leg is not None and fresh(f"{side}_thigh", f"{side}_shin")
+        out[f"{side}_leg.step"] = FeatureValue(len(leg.heel_strikes_s) if leg is not None else 0, leg_ok)
+        out[f"{side}_leg.stance"] = FeatureValue(leg is not None and leg.phase == "stance", leg_ok)
+    gait_ok = gait is not None and legs_ok
+    out["gait.walking"] = FeatureValue(bool(gait.walking) if gait is not None else False, gait_ok)
+    cadence = float(gait.cadence_steps_min) if gait is not None else 0.0
+    out["gait.cadence_steps_min"] = FeatureValue(cadence if math.isfinite(cadence) else 0.0, gait_ok)
+    airborne = gait is not None and gait.left.phase == "swing" and gait.right.phase == "swing"
+    out["body.airborne"] = FeatureValue(airborne, gait_ok)
+    knees = [_angle_deg(joint[_J[f"{s}_knee"]] - joint[_J[f"{s}_hip"]],
+                        joint[_J[f"{s}_ankle"]] - joint[_J[f"{s}_knee"]]) for s in SIDES]
+    out["body.crouch_deg"] = FeatureValue(min(knees), legs_ok)
+
+    absolute = NeutralPosture(roll, pitch, twist, yaw, hpitch, hroll)
+    new_state = FeatureState(t_s=pose.t_s, neutral=n, last_absolute=absolute,
+                             left=hands["left"], right=hands["right"])
+    return {name: out[name] for name in FEATURES}, new_state  # catalogue order
+
+
+def _swipe(prev: HandState, lateral_m: float, height_m: float, ok: bool, t_s: float, dt: float | None,
+           p: FeatureParams) -> tuple[HandState, int, int]:
+    """One tick of a hand's swipe tracking: the new state and the (left, right) event counts."""
+    if not ok or prev.lateral_m is None or dt is None or not 0.0 < dt <= p.max_gap_s:
+        return HandState(lateral_m=lateral_m if ok else None, height_m=height_m, last_swipe_dir=prev.last_swipe_dir,
+                         last_swipe_t_s=prev.last_swipe_t_s, raised=prev.raised), 0, 0
+    raw = (lateral_m - prev.lateral_m) / dt
+    velocity = prev.velocity_m_s + dt / (p.swipe_smoothing_s + dt) * (raw - prev.velocity_m_s)
+    speed = abs(velocity)
+    direction = 1 if velocity > 0 else -1
+    stroke_dir, start, start_z, peak = prev.stroke_dir, prev.stroke_start_m, prev.stroke_start_z_m, prev.stroke_peak_m_s
+    fired, is_return = prev.stroke_fired, prev.stroke_is_return
+    if stroke_dir != 0 and (speed < 0.5 * p.swipe_start_speed_m_s or direction != stroke_dir):
+        stroke_dir = 0  # the stroke ended (slowed down or reversed)
+    if stroke_dir == 0 and speed >= p.swipe_start_speed_m_s:
+        stroke_dir, start, start_z, peak, fired = direction, prev.lateral_m, prev.height_m, 0.0, False
+        is_return = (prev.last_swipe_dir == -direction and t_s - prev.last_swipe_t_s <= p.swipe_return_s)
+    last_dir, last_t = prev.last_swipe_dir, prev.last_swipe_t_s
+    left = right = 0
+    if stroke_dir != 0:
+        peak = max(peak, speed)
+        travel = (lateral_m - start) * stroke_dir
+        level = abs(height_m - start_z) <= p.swipe_max_rise_ratio * travel
+        if not fired and travel >= p.swipe_min_travel_m and peak >= p.swipe_min_peak_speed_m_s and level:
+            fired = True
+            if not is_return:
+                last_dir, last_t = stroke_dir, t_s
+                if stroke_dir > 0:
+                    right = 1
+                else:
+                    left = 1
+    return HandState(lateral_m, velocity, stroke_dir, start, start_z, height_m, peak, fired, is_return,
+                     last_dir, last_t, prev.raised), left, right
