@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from bodypad.core.frames import Mount
-from bodypad.core.fusion import DEFAULT_FILTER, FusionStatus, SensorFusion, SensorSpec, filter_class
+from bodypad.core.fusion import DEFAULT_FILTER, SensorFusion, SensorSpec, filter_class
 from bodypad.pipeline import Tick
 from bodypad.protocol import Hello, Sample
 from bodypad.protocol.timebase import DeviceClock
@@ -23,12 +23,15 @@ from bodypad.protocol.timebase import DeviceClock
 
 @dataclass(frozen=True, slots=True)
 class Orientations:
-    """Per-sensor orientation after one tick: (4,) quaternion (w, x, y, z), sensor (mounted) to world."""
+    """Per-sensor orientation after one tick: (4,) quaternion (w, x, y, z), sensor (mounted) to world.
+
+    `updated` holds the sensors that had a new sample in this tick; their health is in
+    `FusionStage.status()` (built on request, not per tick).
+    """
 
     t_s: float
     quat: dict[int, np.ndarray]
     updated: frozenset[int]
-    status: dict[int, FusionStatus]
 
 
 class _Sensor:
@@ -90,8 +93,7 @@ class FusionStage:
                     known.hello = packet
         if not updated:
             return None
-        return Orientations(tick.t_s, {sid: s.fusion.quat for sid, s in sensors.items()}, frozenset(updated),
-                            {sid: sensors[sid].fusion.status for sid in updated})
+        return Orientations(tick.t_s, {sid: s.fusion.quat for sid, s in sensors.items()}, frozenset(updated))
 
     def close(self) -> None:
         """Nothing held: orientations are values."""

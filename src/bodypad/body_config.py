@@ -1,0 +1,274 @@
+"""The body configuration file: body size, which sensor drives which segment, unsensed segments, ROM limits.
+
+YAML, loaded with the safe loader (nothing evaluated)::
+
+    version: 1
+    height_m: 1.75                       # segment lengths follow from it (bodypad.core.skeleton)
+    lengths_m: {upper_arm_m: 0.33}       # optional per-user overrides, any BodyDimensions length field
+    sensors:                             # sensor id -> segment; mount: optional axis remap (core.frames.Mount)
+      - {id: 0, segment: chest}
+      - {id: 4, segment: left_forearm, mount: "+X-Z+Y"}
+    pelvis: chest_heading                # chest | chest_heading | thighs_heading | fixed
+    unsensed:                            # optional: what a segment without a sensor does
+      left_clavicle: chest               #   rigid with that segment, "pelvis", or "rest" (N-pose)
+    rom:                                 # optional: joint limits in degrees (bodypad.core.rom); null = off
+      left_shoulder: {flexion_deg: 90, extension_deg: 60, abduction_deg: 90, adduction_deg: 40}
+      left_elbow: {flexion_deg: [-10, 150], lateral_deg: 30}
+
+A sensor entry with a ``mount`` declares that after that remap the board is aligned with its segment
+(x forward, y left, z up in the N-pose); calibration then reports boards that are not ("left forearm
+sensor appears upside down"). Without ``mount`` any orientation is accepted and calibration finds it.
+
+Unsensed segments default to: clavicles rigid with the chest, pelvis segments with the pelvis,
+head with the chest, forearm with its upper arm, upper arm with the chest, shin with its thigh,
+thigh with the pelvis. The pelvis orientation (``pelvis``) is the chest's (``chest``), the chest's
+heading kept upright (``chest_heading``, default), the mean heading of the thighs kept upright
+(``thighs_heading``), or the N-pose (``fixed``).
+
+The default configuration is the paper's ten-sensor placement (§III-A) in the simulator's id order:
+0 chest, 1 head, 2/3 left/right upper arm, 4/5 left/right forearm, 6/7 left/right thigh, 8/9
+left/right shin. Errors are `BodyConfigError`: one line naming the file, the path inside it
+(``sensors[2].segment``), what was expected and what was found.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from bodypad.core.frames import Mount, MountError
+from bodypad.core.rom import DEFAULT_LIMITS, JointLimit
+from bodypad.core.skeleton import SEGMENT_NAMES, BodyDimensions, Skeleton
+from bodypad.errors import BodypadError
+
+__all__ = ["BodyConfigError", "SensorBinding", "BodyConfig", "DEFAULT_BODY", "load_body_config", "parse_body_config",
+           "PELVIS_MODES", "DEFAULT_UNSENSED"]
+
+VERSION = 1
+PELVIS_MODES = ("chest", "chest_heading", "thighs_heading", "fixed")
+_LENGTH_FIELDS = tuple(f.name for f in fields(BodyDimensions) if f.name != "height_m")
+_TOP_KEYS = ("version", "height_m", "lengths_m", "sensors", "pelvis", "unsensed", "rom")
+
+#: What each segment follows when no sensor drives it (module docstring).
+DEFAULT_UNSENSED: dict[str, str] = {
+    "chest": "pelvis", "head": "chest",
+    "left_clavicle": "chest", "right_clavicle": "chest",
+    "left_upper_arm": "chest", "right_upper_arm": "chest",
+    "left_forearm": "left_upper_arm", "right_forearm": "right_upper_arm",
+    "left_pelvis": "pelvis", "right_pelvis": "pelvis",
+    "left_thigh": "pelvis", "right_thigh": "pelvis",
+    "left_shin": "left_thigh", "right_shin": "right_thigh",
+}
+PAPER_SENSORS = ("chest", "head", "left_upper_arm", "right_upper_arm", "left_forearm", "right_forearm",
+                 "left_thigh", "right_thigh", "left_shin", "right_shin")
+
+
+class BodyConfigError(BodypadError):
+    """A body configuration file that does not match the documented layout."""
+
+
+@dataclass(frozen=True)
+class SensorBinding:
+    """Sensor `sensor_id` drives `segment`; `mount` the axis remap applied before fusion, or None."""
+
+    sensor_id: int
+    segment: str
+    mount: Mount | None = None
+
+
+@dataclass(frozen=True)
+class BodyConfig:
+    """A validated body configuration (see the module docstring)."""
+
+    height_m: float = 1.75
+    lengths_m: dict[str, float] = field(default_factory=dict)
+    sensors: tuple[SensorBinding, ...] = tuple(SensorBinding(i, s) for i, s in enumerate(PAPER_SENSORS))
+    pelvis: str = "chest_heading"
+    unsensed: dict[str, str] = field(default_factory=lambda: dict(DEFAULT_UNSENSED))
+    rom: dict[str, JointLimit | None] = field(default_factory=lambda: dict(DEFAULT_LIMITS))
+    source: str = "<default>"
+
+    def skeleton(self) -> Skeleton:
+        """The body model sized from `height_m` and the overrides."""
+        return Skeleton(BodyDimensions(height_m=self.height_m, **self.lengths_m))
+
+    @property
+    def segment_by_sensor(self) -> dict[int, str]:
+        return {b.sensor_id: b.segment for b in self.sensors}
+
+    @property
+    def mounts(self) -> dict[int, Mount]:
+        """Sensor id -> mount remap, for `FusionStage(mounts=...)`."""
+        return {b.sensor_id: b.mount for b in self.sensors if b.mount is not None}
+
+    def follow_order(self) -> list[tuple[str, str]]:
+        """(segment, followed) for every unsensed segment, in an order where the followed one comes first."""
+        sensed = {b.segment for b in self.sensors}
+        pending = {s: self.unsensed[s] for s in SEGMENT_NAMES if s not in sensed}
+        done = set(sensed) | {"pelvis", "rest"}
+        order = []
+        while pending:
+            ready = [s for s, f in pending.items() if f in done]
+            if not ready:  # validated against cycles; a defensive stop
+                break
+            for s in ready:
+                order.append((s, pending.pop(s)))
+                done.add(s)
+        return order
+
+
+DEFAULT_BODY = BodyConfig()
+
+
+def _err(source: str, path: str, expected: str, found: Any) -> BodyConfigError:
+    return BodyConfigError(f"{source}: {path}: expected {expected}, found {found!r}")
+
+
+def _number(source: str, path: str, value: Any, lo: float, hi: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not lo <= float(value) <= hi:
+        raise _err(source, path, f"a number from {lo:g} to {hi:g}", value)
+    return float(value)
+
+
+def _limit(source: str, path: str, name: str, value: Any) -> JointLimit | None:
+    if value is None:
+        return None
+    base = DEFAULT_LIMITS[name]
+    if not isinstance(value, dict):
+        raise _err(source, path, "a mapping of limits in degrees, or null", value)
+    allowed = ("flexion_deg", "lateral_deg") if base.kind == "hinge" else \
+        ("flexion_deg", "extension_deg", "abduction_deg", "adduction_deg")
+    out: dict[str, Any] = {}
+    for key, v in value.items():
+        if key not in allowed:
+            raise _err(source, f"{path}.{key}", f"one of {', '.join(allowed)}", key)
+        if base.kind == "hinge" and key == "flexion_deg":
+            if not (isinstance(v, list) and len(v) == 2):
+                raise _err(source, f"{path}.{key}", "[min, max] in degrees", v)
+            lo = _number(source, f"{path}.{key}[0]", v[0], -90, 180)
+            hi = _number(source, f"{path}.{key}[1]", v[1], -90, 180)
+            if lo >= hi:
+                raise _err(source, f"{path}.{key}", "min below max", v)
+            out[key] = (lo, hi)
+        else:
+            out[key] = _number(source, f"{path}.{key}", v, 0, 180)
+    return JointLimit(**{**base.__dict__, **out})
+
+
+def parse_body_config(data: Any, source: str = "<body config>") -> BodyConfig:
+    """Validate a parsed YAML document into a `BodyConfig`; raise `BodyConfigError` naming the path."""
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise _err(source, "(top level)", "a mapping", type(data).__name__)
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise _err(source, str(key), f"one of {', '.join(_TOP_KEYS)}", key)
+    if data.get("version", VERSION) != VERSION:
+        raise _err(source, "version", str(VERSION), data.get("version"))
+    height = _number(source, "height_m", data.get("height_m", 1.75), 0.8, 2.5)
+    lengths_raw = data.get("lengths_m") or {}
+    if not isinstance(lengths_raw, dict):
+        raise _err(source, "lengths_m", "a mapping of length names to metres", lengths_raw)
+    lengths = {}
+    for key, v in lengths_raw.items():
+        if key not in _LENGTH_FIELDS:
+            raise _err(source, f"lengths_m.{key}", f"one of {', '.join(_LENGTH_FIELDS)}", key)
+        lengths[key] = _number(source, f"lengths_m.{key}", v, 0.01, 1.5)
+    sensors_raw = data.get("sensors")
+    if sensors_raw is None:
+        sensors = DEFAULT_BODY.sensors
+    else:
+        if not isinstance(sensors_raw, list) or not sensors_raw:
+            raise _err(source, "sensors", "a non-empty list of {id, segment, mount}", sensors_raw)
+        out = []
+        seen_ids: set[int] = set()
+        seen_segments: set[str] = set()
+        for i, entry in enumerate(sensors_raw):
+            path = f"sensors[{i}]"
+            if not isinstance(entry, dict):
+                raise _err(source, path, "a mapping {id, segment, mount}", entry)
+            for key in entry:
+                if key not in ("id", "segment", "mount"):
+                    raise _err(source, f"{path}.{key}", "one of id, segment, mount", key)
+            sid = entry.get("id")
+            if isinstance(sid, bool) or not isinstance(sid, int) or not 0 <= sid <= 255:
+                raise _err(source, f"{path}.id", "a sensor id 0-255", sid)
+            if sid in seen_ids:
+                raise _err(source, f"{path}.id", "each sensor id once", sid)
+            seg = entry.get("segment")
+            if seg not in SEGMENT_NAMES:
+                raise _err(source, f"{path}.segment", f"one of {', '.join(SEGMENT_NAMES)}", seg)
+            if seg in seen_segments:
+                raise _err(source, f"{path}.segment", "each segment driven by one sensor", seg)
+            mount = None
+            if entry.get("mount") is not None:
+                try:
+                    mount = Mount.parse(entry["mount"])
+                except MountError as exc:
+                    raise BodyConfigError(f"{source}: {path}.mount: {exc}") from None
+            seen_ids.add(sid)
+            seen_segments.add(seg)
+            out.append(SensorBinding(sid, seg, mount))
+        sensors = tuple(out)
+    pelvis = data.get("pelvis", "chest_heading")
+    if pelvis not in PELVIS_MODES:
+        raise _err(source, "pelvis", f"one of {', '.join(PELVIS_MODES)}", pelvis)
+    unsensed = dict(DEFAULT_UNSENSED)
+    unsensed_raw = data.get("unsensed") or {}
+    if not isinstance(unsensed_raw, dict):
+        raise _err(source, "unsensed", "a mapping segment -> segment it follows", unsensed_raw)
+    targets = (*SEGMENT_NAMES, "pelvis", "rest")
+    for key, v in unsensed_raw.items():
+        if key not in SEGMENT_NAMES:
+            raise _err(source, f"unsensed.{key}", f"a segment name ({', '.join(SEGMENT_NAMES)})", key)
+        if v not in targets or v == key:
+            raise _err(source, f"unsensed.{key}", "another segment name, pelvis or rest", v)
+        unsensed[key] = v
+    rom = dict(DEFAULT_LIMITS)
+    rom_raw = data.get("rom") or {}
+    if not isinstance(rom_raw, dict):
+        raise _err(source, "rom", "a mapping joint -> limits", rom_raw)
+    for key, v in rom_raw.items():
+        if key not in DEFAULT_LIMITS:
+            raise _err(source, f"rom.{key}", f"one of {', '.join(DEFAULT_LIMITS)}", key)
+        rom[key] = _limit(source, f"rom.{key}", key, v)
+    config = BodyConfig(height, lengths, sensors, pelvis, unsensed, rom, source)
+    sensed = {b.segment for b in sensors}
+    order = {s for s, _ in config.follow_order()}
+    stuck = [s for s in SEGMENT_NAMES if s not in sensed and s not in order]
+    if stuck:
+        raise _err(source, f"unsensed.{stuck[0]}", "a chain that ends at a sensed segment, pelvis or rest (no loop)",
+                   unsensed[stuck[0]])
+    if pelvis == "chest_heading" or pelvis == "chest":
+        if "chest" not in sensed:
+            raise _err(source, "pelvis", "thighs_heading or fixed when no sensor is on the chest", pelvis)
+    if pelvis == "thighs_heading" and not {"left_thigh", "right_thigh"} & sensed:
+        raise _err(source, "pelvis", "chest_heading or fixed when no sensor is on a thigh", pelvis)
+    try:
+        config.skeleton()
+    except ValueError as exc:
+        raise BodyConfigError(f"{source}: lengths_m: {exc}") from None
+    return config
+
+
+def load_body_config(path: str | Path | None) -> BodyConfig:
+    """Read and validate a body configuration file; None gives `DEFAULT_BODY`."""
+    if path is None:
+        return DEFAULT_BODY
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise BodyConfigError(f"{p}: cannot read the body configuration ({exc.strerror}); check the path") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else "(top level)"
+        raise BodyConfigError(f"{p}: {where}: expected valid YAML, found a syntax error "
+                              f"({getattr(exc, 'problem', exc)})") from None
+    return parse_body_config(data, str(p))

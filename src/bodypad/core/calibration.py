@@ -1,0 +1,338 @@
+"""Sensor-to-segment calibration from an N-pose and a heading motion, as IMU suits do.
+
+Model. Fusion without a magnetometer gives each sensor's orientation ``q_s`` (sensor -> its own
+world) in a world frame whose heading is arbitrary: ``q_s = W ⊗ q_seg ⊗ M`` with ``q_seg`` the
+segment orientation (segment -> world, the identity in the N-pose, user facing +x), ``M`` the
+mounting (sensor -> segment, how the board happens to be strapped on) and ``W`` a rotation about
+world z (that sensor's heading offset). Hence, once ``W`` and ``M`` are known,
+
+    q_seg = W⁻¹ ⊗ q_s ⊗ M⁻¹                                                       (apply)
+
+1. N-pose (standing still, arms straight down, facing forward): ``q_seg = I`` so
+   ``M = W⁻¹ ⊗ q_s,N``; this fixes the mounting up to the heading ``W``.
+2. Heading motion (T-pose, forward bend, squat or a few steps walked forward): relative to the
+   N-pose the sensor turns by ``R_rel = q_s ⊗ q_s,N⁻¹ = W ⊗ q_seg ⊗ W⁻¹``, so the rotation axis of
+   ``R_rel`` is ``W`` applied to the segment's known axis for that motion (`HEADING_CUES`): arms
+   abduct about ±x in the T-pose, thighs flex about −y and shins incline about +y when walking or
+   squatting, chest and head lean forward (about +y) when walking or bending. The yaw of ``W`` is
+   the angle from the known axis to the measured one, in the horizontal plane.
+
+Cue statistics: "peak" averages the horizontal rotation vectors of the samples whose horizontal
+angle is at least `PEAK_FRACTION` of the largest (the T-pose hold, the hip's peak flexion in gait, the
+shank's peak backward inclination at toe-off); "lean" averages the samples tilted by at least
+`LEAN_MIN_DEG` (the trunk's small, steady forward lean while walking, or a forward bend: standing
+sway below that is left out); "mean" averages all samples. Pure numpy, no clocks: times come in as source seconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from bodypad.core import quat as Q
+
+Array = NDArray[np.float64]
+
+__all__ = [
+    "HEADING_CUES", "CalibrationParams", "SensorCalibration", "Calibration", "CalibrationProcedure",
+    "yaw_quat", "heading_rad", "mean_quat", "heading_from_cue", "heading_from_rotvec", "mount_problem",
+    "calibrate_offline",
+]
+
+#: Segment -> (statistic, known rotation axis in the body frame) of the heading motion (module docstring).
+HEADING_CUES: dict[str, tuple[str, tuple[float, float, float]]] = {
+    "chest": ("lean", (0.0, 1.0, 0.0)),
+    "head": ("lean", (0.0, 1.0, 0.0)),
+    "left_upper_arm": ("peak", (1.0, 0.0, 0.0)),
+    "left_forearm": ("peak", (1.0, 0.0, 0.0)),
+    "right_upper_arm": ("peak", (-1.0, 0.0, 0.0)),
+    "right_forearm": ("peak", (-1.0, 0.0, 0.0)),
+    "left_thigh": ("peak", (0.0, -1.0, 0.0)),
+    "right_thigh": ("peak", (0.0, -1.0, 0.0)),
+    "left_shin": ("peak", (0.0, 1.0, 0.0)),
+    "right_shin": ("peak", (0.0, 1.0, 0.0)),
+}
+PEAK_FRACTION = 0.6
+#: How often (source seconds) the motion phase re-evaluates whether every heading is resolved.
+CUE_CHECK_S = 0.25
+LEAN_MIN_DEG = 3.0
+
+
+def yaw_quat(yaw_rad: ArrayLike) -> Array:
+    """Rotation about world z by `yaw_rad`, (...) -> (..., 4)."""
+    y = np.asarray(yaw_rad, dtype=np.float64)
+    return np.stack([np.cos(y / 2), np.zeros_like(y), np.zeros_like(y), np.sin(y / 2)], axis=-1)
+
+
+def heading_rad(q: ArrayLike) -> Array:
+    """Heading (rad, about world z) of the body x axis of segment orientations (..., 4) -> (...)."""
+    fwd = Q.rotate(q, np.array([1.0, 0.0, 0.0]))
+    up = Q.rotate(q, np.array([0.0, 0.0, 1.0]))
+    # When the x axis points (nearly) up or down, the segment's -z/+z axis says where it faces.
+    use = np.where((np.abs(fwd[..., 2]) > 0.9)[..., None], -np.sign(fwd[..., 2])[..., None] * up, fwd)
+    return np.arctan2(use[..., 1], use[..., 0])
+
+
+def mean_quat(q: ArrayLike) -> Array:
+    """Average rotation of quaternions (N, 4) -> (4,): the principal eigenvector of ``Σ q qᵀ``
+    (Markley et al., J. Guidance Control Dyn. 30(4), 2007, doi:10.2514/1.28949)."""
+    a = np.asarray(q, dtype=np.float64)
+    _, vecs = np.linalg.eigh(a.T @ a)
+    return Q.canonical(vecs[:, -1])
+
+
+def heading_from_cue(rel_quat: ArrayLike, statistic: str, body_axis: ArrayLike) -> tuple[float, float]:
+    """Heading offset ``W`` (rad) and cue strength (deg) from relative rotations (N, 4) since the N-pose.
+
+    `statistic` "peak", "lean" or "mean" (module docstring); `body_axis` (3,) the known rotation axis
+    in the body frame. The strength is the length of the averaged horizontal rotation vector, degrees.
+    """
+    return heading_from_rotvec(Q.to_rotvec(np.asarray(rel_quat, dtype=np.float64))[:, :2], statistic, body_axis)
+
+
+def heading_from_rotvec(h: ArrayLike, statistic: str, body_axis: ArrayLike) -> tuple[float, float]:
+    """`heading_from_cue` from the horizontal parts (N, 2) of the relative rotation vectors (rad)."""
+    h = np.asarray(h, dtype=np.float64).reshape(-1, 2)
+    mag = np.linalg.norm(h, axis=1)
+    if len(h) == 0:
+        return 0.0, 0.0
+    if statistic == "peak":
+        h = h[mag >= PEAK_FRACTION * mag.max()]
+    elif statistic == "lean":
+        tilted = mag >= np.radians(LEAN_MIN_DEG)
+        h = h[tilted] if tilted.any() else h
+    elif statistic != "mean":
+        raise ValueError(f"statistic must be 'peak', 'lean' or 'mean', got {statistic!r}")
+    m = h.mean(axis=0)
+    ax = np.asarray(body_axis, dtype=np.float64)
+    yaw = float(np.arctan2(m[1], m[0]) - np.arctan2(ax[1], ax[0]))
+    return float(np.arctan2(np.sin(yaw), np.cos(yaw))), float(np.degrees(np.linalg.norm(m)))
+
+
+@dataclass(frozen=True)
+class SensorCalibration:
+    """One sensor's result: `mount_quat` (4,) sensor -> segment; `world_yaw_rad` its heading offset W;
+    `heading_resolved` False when the heading motion gave no usable cue (the heading is then a guess);
+    `cue_deg` the cue strength; `still_deg` how much it moved during the N-pose hold."""
+
+    segment: str
+    mount_quat: Array
+    world_yaw_rad: float
+    heading_resolved: bool = True
+    cue_deg: float = 0.0
+    still_deg: float = 0.0
+
+    def segment_quat(self, sensor_quat: ArrayLike) -> Array:
+        """(apply) ``q_seg = W⁻¹ ⊗ q_s ⊗ M⁻¹`` for sensor orientations (..., 4) -> (..., 4)."""
+        return Q.multiply(Q.multiply(yaw_quat(-self.world_yaw_rad), sensor_quat), Q.conjugate(self.mount_quat))
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Every calibrated sensor by id, plus a global heading correction (the yaw recenter, rad)."""
+
+    sensors: dict[int, SensorCalibration]
+    recenter_yaw_rad: float = 0.0
+    t_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class CalibrationParams:
+    """Timing and thresholds of the procedure (seconds, degrees)."""
+
+    countdown_s: float = 3.0
+    hold_s: float = 2.0
+    still_deg: float = 4.0
+    motion_max_s: float = 25.0
+    settle_s: float = 1.0
+    moved_deg: float = 20.0
+    min_peak_cue_deg: float = 15.0
+    min_mean_cue_deg: float = 2.0
+
+
+def mount_problem(segment: str, mount_quat: ArrayLike) -> str | None:
+    """Describe a mounting that is far from aligned (the board's axes vs the segment's), or None.
+
+    For a sensor configured as aligned with its segment (after its mount remap): "upside down" when
+    the segment's up axis is more than 135° from the board's z, "on its side" beyond 45°, "turned by
+    N°" when its forward axis is more than 45° off about the up axis.
+    """
+    m = np.asarray(mount_quat, dtype=np.float64)
+    nice = segment.replace("_", " ")
+    up_in_sensor = Q.rotate(Q.conjugate(m), np.array([0.0, 0.0, 1.0]))
+    tilt = float(np.degrees(np.arccos(np.clip(up_in_sensor[2], -1.0, 1.0))))
+    if tilt > 135.0:
+        return (f"{nice} sensor appears upside down ({tilt:.0f}° from its expected orientation); "
+                "turn it over or fix its mount")
+    if tilt > 45.0:
+        return f"{nice} sensor appears to be on its side ({tilt:.0f}° tilted); strap it flat or fix its mount"
+    fwd = Q.rotate(m, np.array([1.0, 0.0, 0.0]))
+    turn = float(np.degrees(np.arctan2(fwd[1], fwd[0])))
+    if abs(turn) > 45.0:
+        return f"{nice} sensor appears turned by {turn:.0f}° about the limb; rotate it or fix its mount"
+    return None
+
+
+@dataclass
+class _Buf:
+    t: list[float] = field(default_factory=list)
+    q: dict[int, list[Array]] = field(default_factory=dict)
+
+
+class CalibrationProcedure:
+    """The calibration as a state machine fed one orientation set per tick.
+
+    States: "countdown" (get into the N-pose), "hold_still" (waiting for `hold_s` seconds in which
+    no sensor turns more than `still_deg`), "move" (N-pose captured; do the heading motion, then
+    stand still), "done" (`result` is set) or "failed" (`message` says why). `message` is one line
+    for the user in every state.
+    """
+
+    def __init__(self, segments: dict[int, str], params: CalibrationParams | None = None,
+                 start_s: float | None = None) -> None:
+        self.segments = dict(segments)
+        self.params = params or CalibrationParams()
+        self.state = "countdown"
+        self.start_s = start_s
+        self.result: Calibration | None = None
+        self.message = "get into the N-pose: stand upright facing forward, arms straight down by your sides"
+        self._hold = _Buf()
+        self._n_pose: dict[int, Array] = {}
+        self._still_deg: dict[int, float] = {}
+        self._n_time = 0.0
+        self._motion: dict[int, list[Array]] = {}  # horizontal rotation vectors since the N-pose, rad
+        self._moved = False
+        self._still_since: float | None = None
+        self._last: dict[int, Array] = {}
+        self._anchor: dict[int, Array] = {}
+        self._cue_checked_s = -np.inf
+        self._unresolved_cache: list[int] = list(self.segments)
+
+    def remaining_countdown_s(self, t_s: float) -> float:
+        if self.start_s is None:
+            return self.params.countdown_s
+        return max(0.0, self.start_s + self.params.countdown_s - t_s)
+
+    def feed(self, t_s: float, sensor_quat: dict[int, Array]) -> str:
+        """Take one tick of sensor orientations (id -> (4,) sensor -> world); return the state."""
+        quats = {sid: np.asarray(q, dtype=np.float64) for sid, q in sensor_quat.items() if sid in self.segments}
+        if self.start_s is None:
+            self.start_s = t_s
+        if self.state == "countdown":
+            left = self.remaining_countdown_s(t_s)
+            self.message = f"N-pose in {left:.0f} s: stand upright facing forward, arms straight down"
+            if left <= 0.0:
+                self.state = "hold_still"
+                self.message = "hold still in the N-pose"
+        elif self.state == "hold_still":
+            self._feed_hold(t_s, quats)
+        elif self.state == "move":
+            self._feed_motion(t_s, quats)
+        return self.state
+
+    def _feed_hold(self, t_s: float, quats: dict[int, Array]) -> None:
+        p = self.params
+        missing = sorted(set(self.segments) - set(quats))
+        if missing:
+            self.message = "waiting for sensor(s) " + ", ".join(str(m) for m in missing)
+            return
+        buf = self._hold
+        buf.t.append(t_s)
+        for sid, q in quats.items():
+            buf.q.setdefault(sid, []).append(q)
+        # restart the window when anything has turned too far from the window's first sample
+        sids = list(buf.q)
+        dev = np.degrees(Q.angle_between(np.array([buf.q[s][-1] for s in sids]), np.array([buf.q[s][0] for s in sids])))
+        k = int(np.argmax(dev))
+        worst, worst_sid = float(dev[k]), sids[k]
+        if worst > p.still_deg:
+            self.message = f"hold still: {self.segments[worst_sid].replace('_', ' ')} moved {worst:.0f}°"
+            self._hold = _Buf([t_s], {sid: [q] for sid, q in quats.items()})
+            return
+        if buf.t[-1] - buf.t[0] >= p.hold_s:
+            for sid, qs in buf.q.items():
+                arr = np.array(qs)
+                self._n_pose[sid] = mean_quat(arr)
+                self._still_deg[sid] = float(np.degrees(Q.angle_between(arr, self._n_pose[sid]).max()))
+            self._n_time = t_s
+            self.state = "move"
+            self._anchor = dict(self._n_pose)
+            self.message = ("N-pose captured; now raise both arms sideways to a T-pose and lower them, "
+                            "then walk 4-6 steps forward (or bend forward and squat), then stand still")
+        else:
+            self.message = f"hold still in the N-pose ({p.hold_s - (buf.t[-1] - buf.t[0]):.1f} s)"
+
+    def _feed_motion(self, t_s: float, quats: dict[int, Array]) -> None:
+        p = self.params
+        sids = [sid for sid in quats if sid in self._n_pose]
+        if not sids:
+            return
+        q = np.array([quats[sid] for sid in sids])
+        rel = Q.multiply(q, Q.conjugate(np.array([self._n_pose[sid] for sid in sids])))
+        rv = Q.to_rotvec(rel)
+        for k, sid in enumerate(sids):
+            self._motion.setdefault(sid, []).append(rv[k, :2])
+        if float(np.degrees(np.linalg.norm(rv, axis=1).max())) > p.moved_deg:
+            self._moved = True
+        anchor = np.array([self._anchor.get(sid, quats[sid]) for sid in sids])
+        moving = bool(np.degrees(Q.angle_between(q, anchor).max()) > p.still_deg)
+        if moving:
+            self._anchor = {sid: quats[sid] for sid in sids}
+            self._still_since = None
+        elif self._still_since is None:
+            self._still_since = t_s
+        settled = self._still_since is not None and t_s - self._still_since >= p.settle_s
+        if t_s - self._cue_checked_s >= CUE_CHECK_S:
+            self._cue_checked_s = t_s
+            self._unresolved_cache = self._unresolved()
+        unresolved = self._unresolved_cache
+        if (self._moved and settled and not unresolved) or t_s - self._n_time >= p.motion_max_s:
+            self._finish(t_s)
+        elif unresolved:
+            names = ", ".join(self.segments[s].replace("_", " ") for s in unresolved[:3])
+            self.message = f"keep moving: heading not resolved yet for {names}"
+        else:
+            self.message = "heading resolved; stand still to finish"
+
+    def _cue(self, sid: int) -> tuple[float, float, bool]:
+        seg = self.segments[sid]
+        statistic, axis = HEADING_CUES.get(seg, ("lean", (0.0, 1.0, 0.0)))
+        rel = self._motion.get(sid)
+        if not rel:
+            return 0.0, 0.0, False
+        yaw, strength = heading_from_rotvec(np.array(rel), statistic, axis)
+        need = self.params.min_peak_cue_deg if statistic == "peak" else self.params.min_mean_cue_deg
+        return yaw, strength, strength >= need
+
+    def _unresolved(self) -> list[int]:
+        return [sid for sid in sorted(self.segments) if not self._cue(sid)[2]]
+
+    def _finish(self, t_s: float) -> None:
+        sensors = {}
+        for sid, seg in self.segments.items():
+            if sid not in self._n_pose:
+                continue
+            yaw, strength, ok = self._cue(sid)
+            mount = Q.canonical(Q.multiply(yaw_quat(-yaw), self._n_pose[sid]))
+            sensors[sid] = SensorCalibration(seg, mount, yaw, ok, strength, self._still_deg.get(sid, 0.0))
+        self.result = Calibration(sensors, 0.0, t_s)
+        bad = [s.segment.replace("_", " ") for s in sensors.values() if not s.heading_resolved]
+        self.state = "done"
+        self.message = "calibrated" if not bad else (
+            "calibrated, but the heading is a guess for " + ", ".join(bad) +
+            ": repeat with a T-pose and a few steps forward")
+
+
+def calibrate_offline(t_s: ArrayLike, sensor_quat: dict[int, ArrayLike], segments: dict[int, str],
+                      params: CalibrationParams | None = None) -> CalibrationProcedure:
+    """Run the procedure over recorded orientations: `t_s` (N,), per sensor (N, 4). Returns it finished."""
+    proc = CalibrationProcedure(segments, params)
+    times = np.asarray(t_s, dtype=np.float64)
+    arrays = {sid: np.asarray(q, dtype=np.float64) for sid, q in sensor_quat.items()}
+    for i, t in enumerate(times):
+        proc.feed(float(t), {sid: a[i] for sid, a in arrays.items()})
+        if proc.state in ("done", "failed"):
+            break
+    return proc

@@ -1,0 +1,127 @@
+"""Walking: stance/swing per leg, double stance, support leg, heel strikes, cadence (paper §III-F, Algorithm 3).
+
+Algorithm 3 of the paper switches the kinematics on the legs' phases: a leg is in stance (ST) from
+its heel strike and in swing (SW) from its toe off; with both legs in stance (double stance, DS) the
+leg that has just entered stance is the support leg; with one leg in stance it is the support leg
+and the root of the lower body (inverse kinematics), so the model walks.
+
+The phases come from whichever leg sensors are present (shin and/or thigh): the skeleton stage gives
+each ankle's height relative to the pelvis, from the leg segments' orientations (forward kinematics
+with the knee straight when only the thigh is sensed). The foot on the ground is the lower one, so a
+leg is in swing while its ankle is more than ``swing_on_m`` above the other ankle and back in stance
+(a heel strike, stamped at that tick) once it is within ``swing_off_m`` (hysteresis). This works for
+walking over ground and for walking in place (the swing foot is lifted in both).
+
+"Walking" starts with a heel strike that follows the other leg's heel strike within ``max_step_s``
+and ends as soon as both feet have been down for ``stop_fraction`` of the last step interval (at
+least ``min_stop_s``, at most ``max_stop_s``), so it stops within one step after the person stops.
+Pure: no clocks, times come in as ``t_s`` (source seconds).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from bodypad.core.pose import GaitState, LegGait
+
+__all__ = ["GaitParams", "GaitDetector", "SIDES"]
+
+SIDES = ("left", "right")
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """Thresholds of the stance/swing detector (metres, seconds)."""
+
+    swing_on_m: float = 0.04
+    swing_off_m: float = 0.015
+    min_phase_s: float = 0.08
+    max_step_s: float = 1.5
+    stop_fraction: float = 0.75
+    min_stop_s: float = 0.3
+    max_stop_s: float = 0.8
+    cadence_window: int = 4
+
+
+class GaitDetector:
+    """Per-tick gait state from the two ankles' heights relative to the pelvis (see the module docstring)."""
+
+    def __init__(self, params: GaitParams | None = None) -> None:
+        self.params = params or GaitParams()
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything: both legs in stance, left support, not walking."""
+        self.phase = {"left": "stance", "right": "stance"}
+        self.support = "left"
+        self.walking = False
+        self._since = {"left": -np.inf, "right": -np.inf}
+        self._strikes: deque[tuple[float, str]] = deque(maxlen=self.params.cadence_window + 1)
+        self._both_down_since: float | None = 0.0
+        self.steps = 0
+
+    @property
+    def last_strike_s(self) -> float | None:
+        return self._strikes[-1][0] if self._strikes else None
+
+    def step_interval_s(self) -> float | None:
+        """Median interval between consecutive heel strikes (either leg) over the window, seconds."""
+        if len(self._strikes) < 2:
+            return None
+        times = np.array([t for t, _ in self._strikes])
+        return float(np.median(np.diff(times)))
+
+    def update(self, t_s: float, ankle_z_m: dict[str, float]) -> GaitState:
+        """Advance to time `t_s` with each ankle's height relative to the pelvis (metres, world z)."""
+        p = self.params
+        low = min(ankle_z_m["left"], ankle_z_m["right"])
+        strikes: dict[str, list[float]] = {"left": [], "right": []}
+        for side in SIDES:
+            lift = ankle_z_m[side] - low
+            held = t_s - self._since[side] >= p.min_phase_s
+            if self.phase[side] == "stance" and lift > p.swing_on_m and held:
+                self.phase[side] = "swing"
+                self._since[side] = t_s
+            elif self.phase[side] == "swing" and lift < p.swing_off_m and held:
+                self.phase[side] = "stance"
+                self._since[side] = t_s
+                strikes[side].append(t_s)
+                self._on_strike(t_s, side)
+        left, right = self.phase["left"], self.phase["right"]
+        if left == "stance" and right == "swing":
+            self.support = "left"
+        elif right == "stance" and left == "swing":
+            self.support = "right"
+        # Double stance: the leg that just struck is the support leg (set in _on_strike).
+        both_down = left == "stance" and right == "stance"
+        if both_down:
+            if self._both_down_since is None:
+                self._both_down_since = t_s
+        else:
+            self._both_down_since = None
+        if self.walking:
+            interval = self.step_interval_s() or p.max_step_s
+            stop_s = float(np.clip(p.stop_fraction * interval, p.min_stop_s, p.max_stop_s))
+            last = self.last_strike_s
+            if (both_down and self._both_down_since is not None and t_s - self._both_down_since >= stop_s) or \
+                    (last is not None and t_s - last > p.max_step_s):
+                self.walking = False
+        interval = self.step_interval_s()
+        cadence = 60.0 / interval if (self.walking and interval) else 0.0
+        return GaitState(LegGait(left, tuple(strikes["left"])), LegGait(right, tuple(strikes["right"])),
+                         self.support, self.walking, cadence)
+
+    def _on_strike(self, t_s: float, side: str) -> None:
+        p = self.params
+        prev = self._strikes[-1] if self._strikes else None
+        if prev is not None and t_s - prev[0] > p.max_step_s:
+            self._strikes.clear()
+            prev = None
+        self._strikes.append((t_s, side))
+        self.support = side
+        self.steps += 1
+        if prev is not None and prev[1] != side:
+            self.walking = True
