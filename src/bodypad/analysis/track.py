@@ -1,0 +1,203 @@
+"""A pose track: the skeleton's output over time as plain arrays, and where tracks come from.
+
+Every analysis function (export, plots, compare, correction) takes a `PoseTrack`, built from a
+sequence of `bodypad.core.pose.Pose` values (`PoseTrack.from_poses`), from the simulator's ground
+truth (`PoseTrack.from_truth`), from a pose CSV written by `bodypad.analysis.export.write_csv`, or by
+running the real pipeline over a recorded session (`poses_from_session`).
+
+Frames and units follow DESIGN.md: world z-up, metres, seconds, quaternions scalar-first
+(w, x, y, z) segment to world, joints and segments in `bodypad.core.skeleton` order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+from urllib.parse import quote
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation, Slerp
+
+from bodypad.analysis.errors import AnalysisError
+from bodypad.core import quat
+from bodypad.core.skeleton import JOINTS, SEGMENTS
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PoseTrack:
+    """N poses: `t_s` (N,) seconds, increasing; `joint_m` (N, 15, 3) metres, world z-up, `JOINTS`
+    order; `segment_quat` (N, 14, 4) scalar-first segment->world, `SEGMENTS` order."""
+
+    t_s: Array
+    joint_m: Array
+    segment_quat: Array
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t_s, dtype=np.float64)
+        j = np.asarray(self.joint_m, dtype=np.float64)
+        q = np.asarray(self.segment_quat, dtype=np.float64)
+        n = t.shape[0] if t.ndim == 1 else -1
+        if t.ndim != 1 or j.shape != (n, len(JOINTS), 3) or q.shape != (n, len(SEGMENTS), 4):
+            raise ValueError(f"PoseTrack needs t_s (N,), joint_m (N, {len(JOINTS)}, 3), segment_quat "
+                             f"(N, {len(SEGMENTS)}, 4); got {t.shape}, {j.shape}, {q.shape}")
+        if n > 1 and not np.all(np.diff(t) > 0):
+            raise ValueError("PoseTrack times must be strictly increasing")
+        object.__setattr__(self, "t_s", t)
+        object.__setattr__(self, "joint_m", j)
+        object.__setattr__(self, "segment_quat", q)
+
+    def __len__(self) -> int:
+        return int(self.t_s.shape[0])
+
+    @property
+    def pelvis_m(self) -> Array:
+        """(N, 3) root (pelvis) position, metres."""
+        return self.joint_m[:, 0, :]
+
+    @property
+    def rate_hz(self) -> float:
+        """Median frame rate, Hz (0 for fewer than two frames)."""
+        if len(self) < 2:
+            return 0.0
+        return float(1.0 / np.median(np.diff(self.t_s)))
+
+    @classmethod
+    def from_poses(cls, poses: Iterable[Any]) -> PoseTrack:
+        """From `Pose` values (anything with `t_s`, `joint_m` (15, 3), `segment_quat` (14, 4)).
+
+        Poses with a time not after the previous one are dropped (a replay lap restarting, say).
+        """
+        ts: list[float] = []
+        joints: list[Array] = []
+        quats: list[Array] = []
+        for pose in poses:
+            if ts and pose.t_s <= ts[-1]:
+                continue
+            ts.append(float(pose.t_s))
+            joints.append(np.asarray(pose.joint_m, dtype=np.float64))
+            quats.append(np.asarray(pose.segment_quat, dtype=np.float64))
+        if not ts:
+            raise AnalysisError("no poses to analyse: the session produced no skeleton output "
+                                "(record with every sensor on and calibrated, then try again)")
+        return cls(np.array(ts), np.stack(joints), np.stack(quats))
+
+    @classmethod
+    def from_truth(cls, truth: Any) -> PoseTrack:
+        """From simulator ground truth (`bodypad.sim.simulation.Truth`: t_s, joint_m, segment_quat)."""
+        return cls(np.asarray(truth.t_s), np.asarray(truth.joint_m), np.asarray(truth.segment_quat))
+
+    def window(self, start_s: float | None = None, end_s: float | None = None) -> PoseTrack:
+        """The frames with ``start_s <= t_s < end_s`` (either bound optional)."""
+        keep = np.ones(len(self), dtype=bool)
+        if start_s is not None:
+            keep &= self.t_s >= start_s
+        if end_s is not None:
+            keep &= self.t_s < end_s
+        return PoseTrack(self.t_s[keep], self.joint_m[keep], self.segment_quat[keep])
+
+    def resample(self, t_s: Array) -> PoseTrack:
+        """The track at times `t_s` (M,), inside its time range: joints linearly, segments by slerp."""
+        t = np.asarray(t_s, dtype=np.float64)
+        if len(self) < 2:
+            raise AnalysisError("a track needs at least two frames to be resampled (record longer)")
+        if t.size and (t[0] < self.t_s[0] - 1e-9 or t[-1] > self.t_s[-1] + 1e-9):
+            raise ValueError("resample times must lie inside the track's time range")
+        t = np.clip(t, self.t_s[0], self.t_s[-1])
+        flat = self.joint_m.reshape(len(self), -1)
+        joints = np.stack([np.interp(t, self.t_s, flat[:, k]) for k in range(flat.shape[1])], axis=1)
+        quats = np.empty((t.size, len(SEGMENTS), 4))
+        for s in range(len(SEGMENTS)):
+            slerp = Slerp(self.t_s, Rotation.from_quat(quat.to_scipy(quat.normalize(self.segment_quat[:, s]))))
+            quats[:, s] = quat.canonical(quat.from_scipy(slerp(t).as_quat()))
+        return PoseTrack(t, joints.reshape(t.size, len(JOINTS), 3), quats)
+
+    def uniform(self, rate_hz: float | None = None) -> PoseTrack:
+        """Resampled on a uniform grid from the first frame at `rate_hz` (default: the median rate).
+
+        Returns the track itself when its frames are already uniform at that rate (within 1 µs).
+        """
+        rate = float(rate_hz) if rate_hz else self.rate_hz
+        if rate <= 0:
+            raise AnalysisError("a track needs at least two frames for a frame rate (record longer)")
+        n = int(np.floor((self.t_s[-1] - self.t_s[0]) * rate + 1e-9)) + 1
+        grid = self.t_s[0] + np.arange(n) / rate
+        if n == len(self) and np.allclose(grid, self.t_s, rtol=0, atol=1e-6):
+            return self
+        return self.resample(grid)
+
+
+def poses_from_session(path: str | Path, *, filter_name: str | None = None,
+                       skeleton_options: dict[str, Any] | None = None,
+                       start_s: float | None = None, end_s: float | None = None,
+                       calibrate: bool = False, calibrated_only: bool = False) -> list[Any]:
+    """Run the real pipeline (FusionStage + SkeletonStage) over a recorded session; return its Poses.
+
+    `path` is a session file (``.bpr``) or a raw CSV import (as ``replay://`` reads it);
+    `filter_name` picks the fusion filter (default: the fusion stage's default); `skeleton_options`
+    are keyword arguments for `bodypad.stages.skeleton.SkeletonStage`; `start_s`/`end_s` restrict
+    the replay window (seconds from the first chunk); `calibrate` starts the skeleton stage's
+    calibration procedure at the first tick (a session that begins with the calibration routine);
+    `calibrated_only` keeps only poses made after calibration. Replays at full speed.
+    """
+    try:
+        from bodypad.stages.skeleton import SkeletonStage  # type: ignore[import-not-found]
+    except ImportError as exc:
+        raise AnalysisError("posing a session needs the skeleton stage (bodypad.stages.skeleton), which this "
+                            "install lacks; export poses to CSV elsewhere and pass the .csv instead") from exc
+    from bodypad.pipeline import Pipeline
+    from bodypad.stages.fusion import FusionStage
+    from bodypad.transports import open_source
+
+    p = Path(path).expanduser().resolve()
+    if not p.is_file():
+        raise AnalysisError(f"{path}: no such session file (give the path of a .bpr recording or a pose .csv)")
+    url = "replay://" + quote(str(p)) + "?speed=max"
+    if start_s is not None:
+        url += f"&start_s={start_s}"
+    if end_s is not None:
+        url += f"&end_s={end_s}"
+    poses: list[Any] = []
+
+    class _Collect:
+        name = "collect"
+
+        def process(self, value: Any) -> None:
+            if value is not None and hasattr(value, "joint_m"):
+                poses.append(value)
+
+        def close(self) -> None:
+            """Nothing held."""
+
+    fusion = FusionStage(filter_name) if filter_name else FusionStage()
+    skeleton = SkeletonStage(**(skeleton_options or {}))
+    if calibrate:
+        skeleton.calibrate()
+    Pipeline(open_source(url), [fusion, skeleton, _Collect()]).run()
+    if calibrated_only:
+        poses = [p for p in poses if getattr(p, "calibrated", True)]
+    return poses
+
+
+def load_track(path: str | Path, **session_options: Any) -> PoseTrack:
+    """A track from a pose CSV (written by `export.write_csv`) or a session / raw CSV import (posed by the pipeline)."""
+    from bodypad.analysis.export import is_pose_csv, read_csv
+
+    p = Path(path)
+    if is_pose_csv(p):
+        return read_csv(p)
+    return PoseTrack.from_poses(poses_from_session(p, **session_options))
+
+
+def stack_joints(names: Sequence[str]) -> list[int]:
+    """Indices into `JOINTS` of `names`; an unknown name is an error that lists the valid ones."""
+    out = []
+    for name in names:
+        if name not in JOINTS:
+            raise AnalysisError(f"unknown joint {name!r}; joints are: {', '.join(JOINTS)}")
+        out.append(JOINTS.index(name))
+    return out
