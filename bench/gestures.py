@@ -10,12 +10,12 @@ is matched to the scenario's scripted gestures (`Simulation.events`) through the
 pose is reached (`Event.t_active_s`; for a swipe mid-sweep). Outputs that detect nothing are false
 triggers. Analog outputs (mouse motion, gamepad axes) are not scored here.
 
-By default fusion and skeleton are replaced by the simulator's ground-truth pose
-(`bodypad.stages.features.TruthPoseStage`): the skeleton stage stays uncalibrated until a
-calibration routine ran, and the scenarios have none. ``--real-skeleton`` uses fusion +
-`bodypad.stages.skeleton`; the output says which pose source was used.
+Every scenario starts with the calibration routine (``prelude: calibration``), from which the
+skeleton stage calibrates itself as on a person. ``--truth-poses`` replaces fusion and skeleton by
+the simulator's ground-truth pose (`bodypad.stages.features.TruthPoseStage`), a reference that
+separates the features and rules from the reconstruction; the output says which pose source ran.
 
-Usage: python bench/gestures.py [--profile NAME ...] [--seed 0] [--json]
+Usage: python bench/gestures.py [--profile NAME ...] [--seed 0] [--truth-poses] [--json]
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import emit_json, print_table  # noqa: E402
-from bodypad.cli import build_stages, skeleton_stage_class  # noqa: E402
+from bodypad.cli import build_stages  # noqa: E402
 from bodypad.events import Press, Tap  # noqa: E402
 from bodypad.outputs import create_backend  # noqa: E402
 from bodypad.pipeline import Pipeline  # noqa: E402
@@ -153,14 +153,13 @@ def main() -> int:
     parser.add_argument("--profile", action="append", choices=sorted(DEMO), help="only these profiles")
     parser.add_argument("--seed", type=int, default=0, help="simulator seed (noise, sway)")
     parser.add_argument("--json", action="store_true", help="end with one JSON object")
-    parser.add_argument("--real-skeleton", action="store_true",
-                        help="pose through fusion + bodypad.stages.skeleton instead of the ground truth (the "
-                        "scenarios carry no calibration routine: the skeleton stays uncalibrated)")
+    parser.add_argument("--truth-poses", action="store_true",
+                        help="pose the body from the simulator's ground truth instead of fusion + skeleton "
+                        "(a reference: it separates the features and rules from the reconstruction)")
     args = parser.parse_args()
-    truth = not args.real_skeleton or skeleton_stage_class() is None
-    pose_source = "fusion + skeleton" if not truth else (
-        "simulator ground truth (bodypad.stages.skeleton missing)" if skeleton_stage_class() is None
-        else "simulator ground truth (fusion and skeleton bypassed: no calibration in the scenarios)")
+    truth = args.truth_poses
+    pose_source = ("simulator ground truth (fusion and skeleton bypassed)" if truth
+                   else "fusion + skeleton, calibrated from each scenario's calibration prelude")
     print(f"pose: {pose_source}; seed {args.seed}")
     results: dict[str, dict[str, Any]] = {}
     rows = []

@@ -2,6 +2,7 @@ name: small-moves
 description: >
   Distractor - the closest the simulator has to talking with the hands and looking around: small
   torso twists and leans, the arms half out in front and back, standing in between.
+prelude: calibration
 steps:
   - {action: idle, duration_s: 2}
   - {action: twist, angle_deg: 15, duration_s: 2, blend_s: 0.8}

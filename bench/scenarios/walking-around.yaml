@@ -1,5 +1,6 @@
 name: walking-around
 description: Distractor - walking forward and in curves, turning on the spot, standing in between.
+prelude: calibration
 steps:
   - {action: idle, duration_s: 2}
   - {action: walk, cadence_spm: 105, duration_s: 8}

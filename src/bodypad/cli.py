@@ -61,6 +61,13 @@ def _port(text: str) -> int:
     return value
 
 
+def _add_body_flags(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--body", metavar="FILE", type=Path,
+                        help="body configuration: height, sensor to segment, mounts (docs/calibration.md)")
+    parser.add_argument("--calibration", metavar="FILE", type=Path,
+                        help="calibration from `bodypad calibrate`; without it the run starts by calibrating")
+
+
 def _add_viewer_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--viewer", action="store_true", help="serve the live skeleton page on 127.0.0.1")
     parser.add_argument("--port", type=_port, default=8765, metavar="N", help="viewer port (0 picks a free one)")
@@ -90,6 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
                      "hot-reloaded when the file changes")
     run.add_argument("--output", metavar="NAME",
                      help="where the rules' events go: log (default), record, pynput, uinput, gamepad, vgamepad")
+    _add_body_flags(run)
     _add_viewer_flags(run)
     run.set_defaults(func=cmd_run)
 
@@ -102,6 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="orientation filter: vqf (default), paper-ekf, paper-alg2")
     view.add_argument("--summary", metavar="FILE", type=Path, help="write the end-of-run summary as JSON to FILE")
     view.add_argument("--quiet", action="store_true", help="no status lines, only the end-of-run summary")
+    _add_body_flags(view)
     view.set_defaults(func=cmd_view, viewer=True)
 
     demo = sub.add_parser("demo", help="the simulator through a shipped profile, events printed as JSON lines",
@@ -139,6 +148,11 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument("--quiet", action="store_true", help="print only errors")
     val.set_defaults(func=cmd_validate)
 
+    from bodypad import analysis_commands, calibrate_command
+
+    calibrate_command.add_parser(sub)
+    analysis_commands.add_parsers(sub)
+
     ports = sub.add_parser("ports", help="list serial ports that may be bodypad receivers")
     ports.add_argument("--json", action="store_true", help="machine-readable output")
     ports.set_defaults(func=cmd_ports)
@@ -170,15 +184,14 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
     if profile is not None:
         stages = build_stages(source, profile, getattr(args, "output", None), fusion=args.fusion,
                               truth_skeleton=getattr(args, "truth_skeleton", False),
+                              body=getattr(args, "body", None), calibration=getattr(args, "calibration", None),
                               on_report=lambda line: print(f"bodypad: {line}", file=sys.stderr, flush=True))
     elif args.command == "run" and args.output is not None:
         raise UsageError("--output needs --profile: the profile's rules make the events the output sends")
     elif getattr(args, "fusion", None):
-        from bodypad.stages.fusion import FusionStage
-
-        stages.append(FusionStage(args.fusion))
-        if getattr(args, "viewer", False) and (skeleton := skeleton_stage_class()) is not None:
-            stages.append(skeleton())
+        with_skeleton = getattr(args, "viewer", False) or getattr(args, "body", None) is not None
+        stages = pose_stages(args.fusion, getattr(args, "body", None), getattr(args, "calibration", None),
+                             with_skeleton=with_skeleton or getattr(args, "calibration", None) is not None)
     server = viewer = None
     if getattr(args, "viewer", False):
         from bodypad.viewer import ViewerServer, add_viewer
@@ -213,24 +226,39 @@ DEMOS = {"fps": ("fps-demo", "fps"), "flight": ("flight-demo", "flight"), "slide
 #: Seconds of standing still a demo plays after its scenario's last scripted step.
 DEMO_TAIL_S = 2.0
 
-def skeleton_stage_class() -> type | None:
-    """The skeleton stage (`bodypad.stages.skeleton.SkeletonStage`), or None while it does not exist."""
-    try:
+def pose_stages(fusion: str = "vqf", body: Path | None = None, calibration: Path | None = None, *,
+                with_skeleton: bool = True) -> list[Any]:
+    """Fusion, then (optionally) the skeleton: orientations per sensor -> a posed, walking body.
+
+    `body` is a body configuration file (None: the paper's 10-sensor placement); `calibration` a file
+    from `bodypad calibrate`. Without one the skeleton stage starts by calibrating (N-pose, T-pose,
+    a few steps), as a suit does when it is put on.
+    """
+    from bodypad.body_config import load_body_config
+    from bodypad.stages.fusion import FusionStage
+
+    config = load_body_config(body)
+    stages: list[Any] = [FusionStage(fusion, mounts=config.mounts)]
+    if with_skeleton:
+        from bodypad.calibration_file import load_calibration
         from bodypad.stages.skeleton import SkeletonStage
-    except ImportError:
-        return None
-    return SkeletonStage  # type: ignore[no-any-return]
+
+        skeleton = SkeletonStage(config, load_calibration(calibration) if calibration is not None else None)
+        if calibration is None:
+            skeleton.calibrate()
+        stages.append(skeleton)
+    return stages
 
 
 def build_stages(source: Any, profile: str, output: str | None, *, fusion: str = "vqf",
-                 truth_skeleton: bool = False, on_report: Callable[[str], None] | None = None,
-                 backend: Any = None) -> list[Any]:
+                 truth_skeleton: bool = False, body: Path | None = None, calibration: Path | None = None,
+                 on_report: Callable[[str], None] | None = None, backend: Any = None) -> list[Any]:
     """The stages of a profile run: fusion -> skeleton -> features -> rules -> output.
 
     `profile` is a shipped name (fps, flight, powerpoint) or a path; `output` a backend name (None:
     the profile's ``output``, else `bodypad.outputs.DEFAULT_BACKEND`), or give a built `backend`.
     With `truth_skeleton` (simulated sources only) the simulator's ground-truth pose replaces
-    fusion and skeleton (`bodypad.stages.features.TruthPoseStage`).
+    fusion and skeleton (`bodypad.stages.features.TruthPoseStage`): a reference for benchmarks.
     """
     from bodypad.outputs import DEFAULT_BACKEND, OutputStage, create_backend
     from bodypad.rules import RulesStage, load_profile, shipped_profile
@@ -241,20 +269,13 @@ def build_stages(source: Any, profile: str, output: str | None, *, fusion: str =
     if not path.exists() and profile.removesuffix(".yaml") in SHIPPED:
         path = shipped_profile(profile)
     loaded = load_profile(path)  # validated before anything runs (errors name file and path)
-    stages: list[Any] = []
     if truth_skeleton:
         simulation = getattr(source, "simulation", None)
         if simulation is None:
             raise UsageError("the ground-truth skeleton needs a simulated source (sim://NAME)")
-        stages.append(TruthPoseStage(simulation))
+        stages: list[Any] = [TruthPoseStage(simulation)]
     else:
-        skeleton = skeleton_stage_class()
-        if skeleton is None:
-            raise UsageError("--profile needs the skeleton stage (bodypad.stages.skeleton), which this build "
-                             "does not have yet")
-        from bodypad.stages.fusion import FusionStage
-
-        stages += [FusionStage(fusion), skeleton()]
+        stages = pose_stages(fusion, body, calibration)
     if backend is None:
         backend = create_backend(output or loaded.output or DEFAULT_BACKEND)
     stages += [FeaturesStage(), RulesStage(path, on_report=on_report), OutputStage(backend)]
@@ -275,12 +296,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     scripted_s = sum(step.duration_s for step in read_scenario(scenario).steps if step.duration_s != float("inf"))
     args.source = f"sim://{scenario}?speed={speed}&duration_s={scripted_s + DEMO_TAIL_S:g}"
     args.profile, args.output, args.fusion = profile, "log", "vqf"
-    # The skeleton stage stays uncalibrated (all segments stale) until a calibration routine ran, which the
-    # demo scenarios do not contain: the demo poses the body from the simulator's ground truth.
-    args.truth_skeleton = True
-    if not args.quiet:
-        print("bodypad demo: posing the body from the simulator's ground truth (fusion and skeleton bypassed)",
-              file=sys.stderr)
+    # The demo scenarios begin with the calibration routine (N-pose, T-pose, a few steps): the skeleton
+    # stage calibrates from it, as it would on a person putting the sensors on.
+    args.body = args.calibration = None
     args.record = None
     args.summary = None
     return _run_pipeline(args, None)

@@ -11,6 +11,7 @@ import pytest
 from bodypad.core.feature_catalog import FEATURES
 from bodypad.rules.stage import FeatureTick
 from bodypad.stages.features import FeaturesStage, TruthPoseStage
+from bodypad.sim.scenario import read_scenario
 from bodypad.transports import open_source
 
 LEAN_TOL_DEG = 0.5  # sway on top of the scripted lean
@@ -21,6 +22,11 @@ class _Tick:
     def __init__(self, t_s: float) -> None:
         self.t_s = t_s
         self.sensors = None
+
+
+#: The demo scenarios start with the calibration routine (``prelude: calibration``); scripted times
+#: below are from the end of it.
+PRELUDE_S = sum(s.duration_s for s in read_scenario("calibration").steps if s.duration_s != float("inf"))
 
 
 def play(name: str, until_s: float):
@@ -35,7 +41,7 @@ def play(name: str, until_s: float):
 
 @pytest.fixture(scope="module")
 def fps():
-    return play("fps-demo", 39.0)
+    return play("fps-demo", PRELUDE_S + 39.0)
 
 
 def at(frames, t_s):
@@ -44,9 +50,9 @@ def at(frames, t_s):
 
 def test_scripted_leans_read_back_with_the_catalogue_signs(fps):
     _, frames = fps
-    assert at(frames, 12.5)["torso.lean_roll_deg"].value == pytest.approx(-20.0, abs=LEAN_TOL_DEG)  # left
-    assert at(frames, 16.5)["torso.lean_roll_deg"].value == pytest.approx(20.0, abs=LEAN_TOL_DEG)  # right
-    assert at(frames, 33.5)["torso.lean_pitch_deg"].value > 20.0  # crouching leans forward
+    assert at(frames, PRELUDE_S + 12.5)["torso.lean_roll_deg"].value == pytest.approx(-20.0, abs=LEAN_TOL_DEG)  # left
+    assert at(frames, PRELUDE_S + 16.5)["torso.lean_roll_deg"].value == pytest.approx(20.0, abs=LEAN_TOL_DEG)  # right
+    assert at(frames, PRELUDE_S + 33.5)["torso.lean_pitch_deg"].value > 20.0  # crouching leans forward
 
 
 def test_raised_hand_crouch_jump_and_walking_on_the_demo(fps):
@@ -55,21 +61,21 @@ def test_raised_hand_crouch_jump_and_walking_on_the_demo(fps):
     f = at(frames, raise_.t_active_s + 0.3)
     assert f["right_hand.raised"].value and f["right_hand.height_above_head_m"].value > 0.3
     assert f["right_hand.elevation_deg"].value == pytest.approx(165.0, abs=3.0)
-    assert not at(frames, 2.0)["right_hand.raised"].value
-    assert at(frames, 33.5)["body.crouch_deg"].value == pytest.approx(90.0, abs=2.0)
+    assert not at(frames, PRELUDE_S + 2.0)["right_hand.raised"].value
+    assert at(frames, PRELUDE_S + 33.5)["body.crouch_deg"].value == pytest.approx(90.0, abs=2.0)
     jump = next(e for e in sim.events if e.kind == "jump")
     assert at(frames, jump.detail["t_apex_s"])["body.airborne"].value
-    assert not any(fr["body.airborne"].value for t, fr in frames if t < 30)
-    assert all(fr["gait.walking"].value for t, fr in frames if 4.6 < t < 9.0)
-    assert not any(fr["gait.walking"].value for t, fr in frames if 10.0 < t < 24.0)
-    assert at(frames, 7.0)["gait.cadence_steps_min"].value == pytest.approx(110.0, abs=1.0)
+    assert not any(fr["body.airborne"].value for t, fr in frames if PRELUDE_S < t < PRELUDE_S + 30)
+    assert all(fr["gait.walking"].value for t, fr in frames if PRELUDE_S + 4.6 < t < PRELUDE_S + 9.0)
+    assert not any(fr["gait.walking"].value for t, fr in frames if PRELUDE_S + 10.0 < t < PRELUDE_S + 24.0)
+    assert at(frames, PRELUDE_S + 7.0)["gait.cadence_steps_min"].value == pytest.approx(110.0, abs=1.0)
     steps = sum(fr["left_leg.step"].value + fr["right_leg.step"].value for t, fr in frames)
     assert steps == sum(len(v) for v in sim.heel_strikes_s.values() if True) - \
-        sum(int((np.asarray(v) >= 39.0).sum()) for v in sim.heel_strikes_s.values())
+        sum(int((np.asarray(v) >= PRELUDE_S + 39.0).sum()) for v in sim.heel_strikes_s.values())
 
 
 def test_every_demo_swipe_is_one_event_in_its_direction_near_mid_sweep():
-    sim, frames = play("slides-demo", 16.0)
+    sim, frames = play("slides-demo", PRELUDE_S + 16.0)
     found = [(t, name) for t, fr in frames for name in FEATURES
              if name.endswith(("swipe_left", "swipe_right")) and fr[name].value]
     swipes = [e for e in sim.events if e.kind == "swipe"]
@@ -99,17 +105,6 @@ def test_bodypad_features_lists_the_catalogue():
     assert [line.split()[0] for line in lines] == list(FEATURES)
     assert "deg" in lines[0] and "positive leaning right" in lines[0]
 
-
-def test_run_with_a_profile_says_in_one_line_what_is_missing_until_the_skeleton_stage_exists():
-    from bodypad.cli import skeleton_stage_class
-
-    if skeleton_stage_class() is not None:
-        pytest.skip("the skeleton stage exists")
-    out = bodypad("run", "sim://still", "--profile", "fps", "--duration", "1")
-    assert out.returncode == 2
-    assert out.stderr.strip().splitlines() == [
-        "bodypad run: error: --profile needs the skeleton stage (bodypad.stages.skeleton), which this build "
-        "does not have yet"]
 
 
 def test_demo_slides_plays_the_profile_to_log_lines():

@@ -25,7 +25,8 @@ and left ``l = (-sin h, cos h, 0)``.
   (``-l``), differentiated between ticks and low-passed (`FeatureParams.swipe_smoothing_s`);
   positive towards the user's right, as on a screen. A stroke starts when the speed passes
   `swipe_start_speed_m_s`; a swipe event fires once per stroke when its travel reaches
-  `swipe_min_travel_m` and its peak speed `swipe_min_peak_speed_m_s`. A stroke opposite to a swipe
+  `swipe_min_travel_m` and its peak speed `swipe_min_peak_speed_m_s`, with the hand in front of the
+  body (`swipe_min_reach_m`). A stroke opposite to a swipe
   that starts within `swipe_return_s` of it is the hand coming back and fires nothing.
 - Legs and gait: from `Pose.gait` (paper §III-F, Algorithm 3): step = heel strikes since the
   previous pose, stance = phase, walking and cadence as the gait state says, airborne = both legs
@@ -93,6 +94,10 @@ class FeatureParams:
     swipe_max_rise_ratio: float = 0.5
     #: A stroke opposite to a swipe starting within this time after it is the return, not a swipe, s.
     swipe_return_s: float = 0.8
+    #: A swipe is made with the hand in front of the body: its forward reach (wrist ahead of the shoulder)
+    #: must be at least this when it fires, m. Raising an arm out to the side also moves the wrist
+    #: sideways, but in the body's plane (reach near 0).
+    swipe_min_reach_m: float = 0.25
     #: A gap between poses longer than this restarts the velocity estimate (no velocity across it), s.
     max_gap_s: float = 0.25
     #: Treat segments flagged outside their range of motion as stale.
@@ -272,10 +277,11 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
         raised = above_head >= (p.raised_release_m if prev.raised else p.raised_above_head_m)
         out[f"{h}.raised"] = FeatureValue(raised, above_ok)
         out[f"{h}.elevation_deg"] = FeatureValue(_angle_deg(elbow - shoulder, np.array([0.0, 0.0, -1.0])), arm_ok)
-        out[f"{h}.forward_reach_m"] = FeatureValue(float(np.dot(wrist - shoulder, forward)), arm_ok)
+        out[f"{h}.forward_reach_m"] = FeatureValue(float(np.dot(wrist - shoulder, forward)), arm_ok)  # m
         lateral = float(np.dot(wrist - joint[_J["chest"]], right_axis))
         height = float(wrist[2] - shoulder[2])
-        hand, count_left, count_right = _swipe(prev, lateral, height, arm_ok, pose.t_s, dt, p)
+        reach = float(np.dot(wrist - shoulder, forward))
+        hand, count_left, count_right = _swipe(prev, lateral, height, reach, arm_ok, pose.t_s, dt, p)
         hands[side] = replace(hand, raised=raised if above_ok else prev.raised)
         out[f"{h}.swipe_velocity_m_s"] = FeatureValue(hand.velocity_m_s, arm_ok)
         out[f"{h}.swipe_left"] = FeatureValue(count_left, arm_ok)
@@ -308,8 +314,8 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
     return {name: out[name] for name in FEATURES}, new_state  # catalogue order
 
 
-def _swipe(prev: HandState, lateral_m: float, height_m: float, ok: bool, t_s: float, dt: float | None,
-           p: FeatureParams) -> tuple[HandState, int, int]:
+def _swipe(prev: HandState, lateral_m: float, height_m: float, reach_m: float, ok: bool, t_s: float,
+           dt: float | None, p: FeatureParams) -> tuple[HandState, int, int]:
     """One tick of a hand's swipe tracking: the new state and the (left, right) event counts."""
     if not ok or prev.lateral_m is None or dt is None or not 0.0 < dt <= p.max_gap_s:
         return HandState(lateral_m=lateral_m if ok else None, height_m=height_m, last_swipe_dir=prev.last_swipe_dir,
@@ -331,7 +337,9 @@ def _swipe(prev: HandState, lateral_m: float, height_m: float, ok: bool, t_s: fl
         peak = max(peak, speed)
         travel = (lateral_m - start) * stroke_dir
         level = abs(height_m - start_z) <= p.swipe_max_rise_ratio * travel
-        if not fired and travel >= p.swipe_min_travel_m and peak >= p.swipe_min_peak_speed_m_s and level:
+        in_front = reach_m >= p.swipe_min_reach_m
+        if (not fired and travel >= p.swipe_min_travel_m and peak >= p.swipe_min_peak_speed_m_s and level
+                and in_front):
             fired = True
             if not is_return:
                 last_dir, last_t = stroke_dir, t_s

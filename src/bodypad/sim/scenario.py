@@ -6,6 +6,8 @@ A scenario file (loaded with the YAML safe loader, nothing evaluated)::
     description: what it shows     # optional
     body: {height_m: 1.75}         # optional, any bodypad.core.skeleton.BodyDimensions field (metres)
     sway: 1.0                      # optional, scales the natural standing sway (0 = none)
+    prelude: calibration           # optional: a built-in scenario whose steps play first (its last,
+                                   # endless step left out), e.g. the calibration routine
     steps:
       - {action: idle, duration_s: 2}
       - {action: lean, direction: left, angle_deg: 20, duration_s: 2, blend_s: 0.5}
@@ -47,7 +49,7 @@ Array = NDArray[np.float64]
 DEFAULT_BLEND_S = 0.5
 #: Grid step for integrating the body's travel over the floor, seconds.
 TRAVEL_STEP_S = 1e-3
-_TOP_KEYS = ("name", "description", "body", "sway", "steps")
+_TOP_KEYS = ("name", "description", "body", "sway", "prelude", "steps")
 _STEP_KEYS = ("action", "duration_s", "blend_s")
 
 
@@ -153,6 +155,12 @@ def parse_scenario(data: Any, source: str, default_name: str = "scenario") -> Sc
     if not isinstance(steps_data, list) or not steps_data:
         raise _fail(source, "steps", "a non-empty list of steps", steps_data)
     steps = []
+    prelude = data.get("prelude")
+    if prelude is not None:
+        if prelude not in builtin_names() or prelude == default_name:
+            raise _fail(source, "prelude", f"the name of another built-in scenario ({', '.join(builtin_names())})",
+                        prelude)
+        steps += [s for s in read_scenario(prelude).steps if s.duration_s != math.inf]
     for i, step in enumerate(steps_data):
         steps.append(_parse_step(step, source, f"steps[{i}]", last=i == len(steps_data) - 1))
     return ScenarioSpec(name, description, body, float(sway), tuple(steps), source)

@@ -3,6 +3,7 @@ description: >
   For the flight-simulator profile: arms out like wings, bank right and left, pitch the nose up
   and down with the upper body, twist to yaw, raise the left hand (button A), both hands up
   (pause), then stand.
+prelude: calibration
 steps:
   - {action: idle, duration_s: 2}
   - {action: airplane, duration_s: 3, blend_s: 1.0}

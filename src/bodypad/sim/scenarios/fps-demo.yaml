@@ -3,6 +3,7 @@ description: >
   For the first-person-shooter profile (paper Fig. 11): march on the spot to walk (then faster, to
   sprint), lean the chest left and right to turn, raise the right hand to fire, crouch and jump;
   then stand.
+prelude: calibration
 steps:
   - {action: idle, duration_s: 3}
   - {action: walk_in_place, cadence_spm: 110, duration_s: 6}
