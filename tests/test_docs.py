@@ -20,7 +20,7 @@ def test_ci_runs_exactly_the_readme_test_command():
 
 def test_quick_start_runs_the_built_in_simulated_body():
     first = readme_commands()[0]
-    assert first.startswith("python3 -m venv .venv && .venv/bin/pip install -e . && .venv/bin/bodypad run sim://")
+    assert first == "python3 -m venv .venv && .venv/bin/pip install -e . && .venv/bin/bodypad demo fps"
 
 
 def test_every_transport_module_documents_its_grammar():
