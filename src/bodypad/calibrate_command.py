@@ -65,17 +65,15 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from bodypad.body_config import load_body_config
     from bodypad.calibration_file import save_calibration
     from bodypad.pipeline import Pipeline
-    from bodypad.stages.fusion import FusionStage
-    from bodypad.stages.skeleton import SkeletonStage
+    from bodypad.stages import pose_stages
     from bodypad.transports import open_source
 
     out = sys.stdout
     body = load_body_config(args.body)
     source = open_source(args.source)
-    skeleton = SkeletonStage(body)
-    skeleton.calibrate()
+    fusion, skeleton = pose_stages(body=body, calibrate=True)
     watcher = _Watcher(skeleton, out)
-    pipeline = Pipeline(source, [FusionStage(mounts=body.mounts), skeleton, watcher])
+    pipeline = Pipeline(source, [fusion, skeleton, watcher])
     watcher.pipeline = pipeline
     pipeline.run(duration_s=getattr(args, "timeout", DEFAULT_TIMEOUT_S))
     cal = skeleton.calibration

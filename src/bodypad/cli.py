@@ -189,6 +189,8 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
     elif args.command == "run" and args.output is not None:
         raise UsageError("--output needs --profile: the profile's rules make the events the output sends")
     elif getattr(args, "fusion", None):
+        from bodypad.stages import pose_stages
+
         with_skeleton = getattr(args, "viewer", False) or getattr(args, "body", None) is not None
         stages = pose_stages(args.fusion, getattr(args, "body", None), getattr(args, "calibration", None),
                              with_skeleton=with_skeleton or getattr(args, "calibration", None) is not None)
@@ -226,30 +228,6 @@ DEMOS = {"fps": ("fps-demo", "fps"), "flight": ("flight-demo", "flight"), "slide
 #: Seconds of standing still a demo plays after its scenario's last scripted step.
 DEMO_TAIL_S = 2.0
 
-def pose_stages(fusion: str = "vqf", body: Path | None = None, calibration: Path | None = None, *,
-                with_skeleton: bool = True) -> list[Any]:
-    """Fusion, then (optionally) the skeleton: orientations per sensor -> a posed, walking body.
-
-    `body` is a body configuration file (None: the paper's 10-sensor placement); `calibration` a file
-    from `bodypad calibrate`. Without one the skeleton stage starts by calibrating (N-pose, T-pose,
-    a few steps), as a suit does when it is put on.
-    """
-    from bodypad.body_config import load_body_config
-    from bodypad.stages.fusion import FusionStage
-
-    config = load_body_config(body)
-    stages: list[Any] = [FusionStage(fusion, mounts=config.mounts)]
-    if with_skeleton:
-        from bodypad.calibration_file import load_calibration
-        from bodypad.stages.skeleton import SkeletonStage
-
-        skeleton = SkeletonStage(config, load_calibration(calibration) if calibration is not None else None)
-        if calibration is None:
-            skeleton.calibrate()
-        stages.append(skeleton)
-    return stages
-
-
 def build_stages(source: Any, profile: str, output: str | None, *, fusion: str = "vqf",
                  truth_skeleton: bool = False, body: Path | None = None, calibration: Path | None = None,
                  on_report: Callable[[str], None] | None = None, backend: Any = None) -> list[Any]:
@@ -275,6 +253,8 @@ def build_stages(source: Any, profile: str, output: str | None, *, fusion: str =
             raise UsageError("the ground-truth skeleton needs a simulated source (sim://NAME)")
         stages: list[Any] = [TruthPoseStage(simulation)]
     else:
+        from bodypad.stages import pose_stages
+
         stages = pose_stages(fusion, body, calibration)
     if backend is None:
         backend = create_backend(output or loaded.output or DEFAULT_BACKEND)

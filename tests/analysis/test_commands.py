@@ -15,7 +15,6 @@ from bodypad.analysis.errors import AnalysisError
 from bodypad.analysis.export import read_csv, write_csv
 from bodypad.analysis.track import PoseTrack, poses_from_session
 from bodypad.core.skeleton import JOINTS
-from bodypad.errors import BodypadError
 
 
 def run(argv: list[str]) -> int:
@@ -82,21 +81,7 @@ def test_unknown_joint_is_an_argparse_error(poses_csv, tmp_path):
         run(["plot", str(poses_csv), "--joints", "nose", "-o", str(tmp_path / "x.png")])
 
 
-def test_session_needs_the_skeleton_stage_or_says_so(tmp_path, monkeypatch):
-    import sys
-
-    monkeypatch.setitem(sys.modules, "bodypad.stages.skeleton", None)  # as if it were not installed
-    path = tmp_path / "s.bpr"
-    path.write_bytes(b"")
-    with pytest.raises(AnalysisError, match="skeleton stage") as err:
-        poses_from_session(path)
-    assert "\n" not in str(err.value)
-    with pytest.raises(BodypadError, match="skeleton stage"):
-        run(["export", str(path), "--csv", str(tmp_path / "x.csv")])
-
-
 def test_session_poses_through_the_pipeline(tmp_path):
-    pytest.importorskip("bodypad.stages.skeleton")
     from bodypad.pipeline import Pipeline
     from bodypad.recording import SessionWriter
     from bodypad.transports import open_source

@@ -131,26 +131,21 @@ class PoseTrack:
         return self.resample(grid)
 
 
-def poses_from_session(path: str | Path, *, filter_name: str | None = None,
-                       skeleton_options: dict[str, Any] | None = None,
-                       start_s: float | None = None, end_s: float | None = None,
+def poses_from_session(path: str | Path, *, filter_name: str | None = None, body: Any = None,
+                       calibration: Any = None, start_s: float | None = None, end_s: float | None = None,
                        calibrate: bool = False, calibrated_only: bool = False) -> list[Any]:
     """Run the real pipeline (FusionStage + SkeletonStage) over a recorded session; return its Poses.
 
     `path` is a session file (``.bpr``) or a raw CSV import (as ``replay://`` reads it);
-    `filter_name` picks the fusion filter (default: the fusion stage's default); `skeleton_options`
-    are keyword arguments for `bodypad.stages.skeleton.SkeletonStage`; `start_s`/`end_s` restrict
+    `filter_name` picks the fusion filter (default: the fusion stage's default); `body` and
+    `calibration` are a body configuration and a calibration (paths or loaded, as
+    `bodypad.stages.pose_stages` takes them); `start_s`/`end_s` restrict
     the replay window (seconds from the first chunk); `calibrate` starts the skeleton stage's
     calibration procedure at the first tick (a session that begins with the calibration routine);
     `calibrated_only` keeps only poses made after calibration. Replays at full speed.
     """
-    try:
-        from bodypad.stages.skeleton import SkeletonStage  # type: ignore[import-not-found]
-    except ImportError as exc:
-        raise AnalysisError("posing a session needs the skeleton stage (bodypad.stages.skeleton), which this "
-                            "install lacks; export poses to CSV elsewhere and pass the .csv instead") from exc
     from bodypad.pipeline import Pipeline
-    from bodypad.stages.fusion import FusionStage
+    from bodypad.stages import pose_stages
     from bodypad.transports import open_source
 
     p = Path(path).expanduser().resolve()
@@ -173,11 +168,8 @@ def poses_from_session(path: str | Path, *, filter_name: str | None = None,
         def close(self) -> None:
             """Nothing held."""
 
-    fusion = FusionStage(filter_name) if filter_name else FusionStage()
-    skeleton = SkeletonStage(**(skeleton_options or {}))
-    if calibrate:
-        skeleton.calibrate()
-    Pipeline(open_source(url), [fusion, skeleton, _Collect()]).run()
+    stages = pose_stages(filter_name, body, calibration, calibrate=calibrate)
+    Pipeline(open_source(url), [*stages, _Collect()]).run()
     if calibrated_only:
         poses = [p for p in poses if getattr(p, "calibrated", True)]
     return poses
