@@ -108,15 +108,27 @@ def play(profile: str, scenario: str, seed: int, truth: bool) -> dict[str, Any]:
     log = EventLog()
     stages.insert(len(stages) - 1, log)
     Pipeline(source, stages).run()
-    return score(profile, source.simulation.events, log.events, duration_s)
+    return score(profile, source.simulation.events, log.events, duration_s, PRELUDE_S)
 
 
-def score(profile: str, truth_events: list[Any], emitted: list[tuple[float, Any]], duration_s: float) -> dict[str, Any]:
-    """Detections, misses, false triggers and delays of `emitted` against `truth_events`."""
+#: Every scenario starts with the calibration routine; what the body does during it (the routine's
+#: few steps) is calibration, not a gesture to detect. Outputs during it still count as false.
+PRELUDE_S = sum(s.duration_s for s in read_scenario("calibration").steps if s.duration_s != math.inf)
+
+
+def score(profile: str, truth_events: list[Any], emitted: list[tuple[float, Any]], duration_s: float,
+          scored_from_s: float = 0.0) -> dict[str, Any]:
+    """Detections, misses, false triggers and delays of `emitted` against `truth_events`.
+
+    Scripted gestures starting before `scored_from_s` are not expected; false triggers per minute
+    are over the whole `duration_s`.
+    """
     table = EXPECTED[profile]
     companions = COMPANIONS.get(profile, {})
     expected = []
     for event in truth_events:
+        if event.t_start_s < scored_from_s:
+            continue
         if event.kind in table and (target := table[event.kind](event)) is not None:
             expected.append((event, target))
     outputs = [(t, e.target) for t, e in emitted if isinstance(e, Press | Tap)]

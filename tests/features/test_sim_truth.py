@@ -10,8 +10,8 @@ import pytest
 
 from bodypad.core.feature_catalog import FEATURES
 from bodypad.rules.stage import FeatureTick
-from bodypad.stages.features import FeaturesStage, TruthPoseStage
 from bodypad.sim.scenario import read_scenario
+from bodypad.stages.features import FeaturesStage, TruthPoseStage
 from bodypad.transports import open_source
 
 LEAN_TOL_DEG = 0.5  # sway on top of the scripted lean
