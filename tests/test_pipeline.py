@@ -113,3 +113,28 @@ def test_sensor_table_staleness_rate_and_config():
     # a sensor seen only through STATUS/HELLO and never sampling is stale too
     table.observe(Hello(4, 1, 16, 2000, 0, 100, (1, 0, 0), 8), 1.0)
     assert table.stale(1.3) == [3, 4]
+
+
+def test_a_backlog_from_a_live_source_is_one_tick_and_every_sample_reaches_the_first_stage():
+    log = []
+
+    class SlowOnce(CountingStage):
+        def process(self, value):
+            if self.seen == 0:
+                import time
+
+                time.sleep(0.3)  # the stages fall behind a paced 200 Hz source by ~60 chunks
+            return super().process(value)
+
+    first = SlowOnce("first", log)
+    pipeline = Pipeline(open_source("sim://still?sensors=2"), [first])
+    summary = pipeline.run(duration_s=0.8)
+    samples = sum(s["samples"] for s in summary.status["sensors"])
+    assert first.seen == samples > 250
+    assert pipeline.chunks - pipeline.ticks > 40  # the backlog after the slow tick went through as one
+
+
+def test_a_paced_source_that_keeps_up_gets_one_tick_per_chunk():
+    pipeline = Pipeline(open_source("sim://still?sensors=1&rate_hz=50"), [CountingStage("a", [])])
+    pipeline.run(duration_s=0.5)
+    assert pipeline.chunks >= 20 and pipeline.ticks >= 0.8 * pipeline.chunks

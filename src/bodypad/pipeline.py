@@ -3,7 +3,9 @@
 It is the only module that knows every stage (DESIGN.md, "The pipeline"). Each stage takes plain
 values and returns plain values: the first stage receives a `Tick` (the packets completed by one
 read, at source time `t_s`), each later stage receives what the previous one returned; a stage
-returning None ends that tick. Every stage's wall-clock cost is accounted per tick.
+returning None ends that tick. Every stage's wall-clock cost is accounted per tick. A tick is one
+chunk; from a live (realtime) source, everything one read returned: when the stages fall behind,
+the backlog becomes one tick instead of a growing delay.
 
 Shutdown is one path for every way a run ends (duration reached, end of stream, `stop()` from a
 signal handler, Ctrl-C, an exception in any stage): stages are closed in reverse order (this is
@@ -135,6 +137,7 @@ class Pipeline:
         self._hooks: list[Callable[[], None]] = []
         self._was_connected = True
         self.ticks = 0
+        self.chunks = 0
 
     def stop(self, reason: str = "stopped") -> None:
         """Ask the loop to end after the current tick. Safe from signal handlers and other threads."""
@@ -167,8 +170,13 @@ class Pipeline:
                     reason = "end of stream"
                     break
                 if chunks:
-                    for chunk in chunks:
-                        self._handle_chunk(chunk)
+                    if self.source.realtime:
+                        # A live source's backlog (the stages fell behind) is one tick: every sample
+                        # still reaches fusion, the later stages run once on the newest state.
+                        self._handle_chunks(chunks)
+                    else:
+                        for chunk in chunks:
+                            self._handle_chunks((chunk,))
                 elif self.recorder is not None:
                     self.recorder.flush_if_due()
                 self._watch_connection()
@@ -184,17 +192,21 @@ class Pipeline:
             self._shutdown()
         return RunSummary(reason, time.monotonic() - wall_start, self.source.now_s(), self.status())
 
-    def _handle_chunk(self, chunk: Chunk) -> None:
+    def _handle_chunks(self, chunks: Sequence[Chunk]) -> None:
+        """Record and decode `chunks`, then run the stages once on all their packets (one tick)."""
         started = time.perf_counter()
-        if self.recorder is not None:
-            self.recorder.write_chunk(chunk)
-        packets = self.framer.feed(chunk.data)
-        for packet in packets:
-            self.sensors.observe(packet, chunk.t_s)
+        packets: list[Packet] = []
+        for chunk in chunks:
+            if self.recorder is not None:
+                self.recorder.write_chunk(chunk)
+            decoded_now = self.framer.feed(chunk.data)
+            for packet in decoded_now:
+                self.sensors.observe(packet, chunk.t_s)
+            packets += decoded_now
         decoded = time.perf_counter()
         self.latency["decode"].add(decoded - started)
         if packets and self.stages:
-            value: Any = Tick(chunk.t_s, tuple(packets), self.sensors)
+            value: Any = Tick(chunks[-1].t_s, tuple(packets), self.sensors)
             before = decoded
             for stage in self.stages:
                 value = stage.process(value)
@@ -205,6 +217,7 @@ class Pipeline:
                     break
         self.latency["tick"].add(time.perf_counter() - started)
         self.ticks += 1
+        self.chunks += len(chunks)
 
     def _watch_connection(self) -> None:
         connected = bool(self.source.status().get("connected", True))
