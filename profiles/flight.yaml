@@ -60,8 +60,12 @@ rules:
     do: {gamepad_axis: rt}
 
   - name: button_a
-    description: Left hand up above the head presses A (bind it to flaps, gear or fire).
-    when: {feature: left_hand.height_above_head_m, above: 0.15, hysteresis: 0.1}
+    description: Left hand up above the head alone presses A (bind it to flaps, gear or fire); both hands
+      up is the pause gesture, not A.
+    when:
+      and:
+        - {feature: left_hand.height_above_head_m, above: 0.15, hysteresis: 0.1}
+        - not: {feature: right_hand.height_above_head_m, above: 0.05}
     for_s: 0.05
     mode: tap
     cooldown_s: 0.5

@@ -75,8 +75,12 @@ rules:
     do: {key: r}
 
   - name: crouch
-    description: Bend both knees beyond 45 deg to crouch, held while crouched.
-    when: {feature: body.crouch_deg, above: 45, hysteresis: 15}
+    description: Bend both knees beyond 45 deg to crouch, held while crouched (not while walking, whose
+      swing knee bends further and whose stance knee can pass 45 deg on a long stride).
+    when:
+      and:
+        - {feature: body.crouch_deg, above: 45, hysteresis: 15}
+        - not: {feature: gait.walking}
     for_s: 0.15
     mode: hold
     do: {key: ctrl}
