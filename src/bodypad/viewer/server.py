@@ -6,7 +6,8 @@ machine by default") and serves from a background thread (one more thread per co
     /             the page (static/index.html), /viewer.js, /viewer.css: all served from the package
     /stream       text/event-stream: ``hello`` once (topology, session), then ``frame`` events, and a
                   ``ping`` every `heartbeat_s` while no frame comes (the page's reconnect watchdog)
-    /frame.json   the latest frame, the same JSON as a ``frame`` event (204 before the first one)
+    /frame.json   the latest frame, the same JSON as a ``frame`` event (204 before the first one);
+                  ``?id=N`` one of the recent frames by id (404 when it is no longer kept)
     /status.json  the server's own counters (`ViewerServer.status`)
 
 Publishing never waits for a browser: `publish` stores the frame in a one-slot mailbox and wakes the
@@ -36,6 +37,7 @@ from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
 from typing import Any
+from urllib.parse import parse_qs
 
 from bodypad.viewer.errors import ViewerAddressError, ViewerError, ViewerPortInUseError
 from bodypad.viewer.frames import encode_frame, topology
@@ -244,6 +246,12 @@ class ViewerServer:
                     return entry.frame
         return None
 
+    def frame_json(self, frame_id: int) -> bytes | None:
+        """A recently published frame (the last `RECENT_FRAMES`) as its ``frame`` event JSON, else None."""
+        with self._cond:
+            entry = next((e for e in reversed(self._recent) if e.frame_id == frame_id), None)
+        return None if entry is None else entry.data(self.session)
+
     def latest_json(self) -> bytes | None:
         """The latest frame as the JSON a ``frame`` event carries, or None before the first."""
         latest = self._latest
@@ -321,7 +329,15 @@ class _Handler(BaseHTTPRequestHandler):
         if path == "/stream":
             viewer._stream(self)
         elif path == "/frame.json":
-            data = viewer.latest_json()
+            query = parse_qs(self.path.split("?", 1)[1]) if "?" in self.path else {}
+            wanted = query.get("id", [""])[0]
+            if wanted:
+                data = viewer.frame_json(int(wanted)) if wanted.isdigit() else None
+                if data is None:
+                    self._send(HTTPStatus.NOT_FOUND, b"no such recent frame id\n", "text/plain")
+                    return
+            else:
+                data = viewer.latest_json()
             if data is None:
                 self._send(HTTPStatus.NO_CONTENT, b"", "application/json")
             else:

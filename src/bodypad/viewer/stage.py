@@ -59,6 +59,7 @@ class ViewerStage:
         self._extras_lock = threading.Lock()
         self._pipeline: Any = None
         self._rules_stage: Any = None
+        self._skeleton_stage: Any = None
         self._tapped_features: Any = None
         self.last_frame_id: int | None = None
         self.published = 0
@@ -70,6 +71,9 @@ class ViewerStage:
         self._rules_stage = next((s for s in getattr(pipeline, "stages", ())
                                   if getattr(s, "name", None) == "rules" and callable(getattr(s, "state", None))),
                                  None)
+        self._skeleton_stage = next((s for s in getattr(pipeline, "stages", ())
+                                     if getattr(s, "name", None) == "skeleton"
+                                     and hasattr(s, "calibration_message")), None)
         return self
 
     def publish(self, **fields: Any) -> None:
@@ -116,6 +120,8 @@ class ViewerStage:
             if now >= self._next_status_s:
                 self._next_status_s = now + self.status_every_s
                 self.publish(sensors=self._sensor_status())
+                if self._skeleton_stage is not None:
+                    self.publish(calibration=self._calibration_guidance())
                 extras = self._extras
             if self._rules_stage is not None and "rules" not in extras:
                 pulled["rules"] = self._rules_stage.state()
@@ -123,6 +129,15 @@ class ViewerStage:
         self.last_frame_id = self.server.publish(frame)
         self.published += 1
         return value
+
+    def _calibration_guidance(self) -> dict[str, Any]:
+        """What the skeleton stage's calibration asks of the person now, and which sensors look misplaced."""
+        skeleton = self._skeleton_stage
+        state = str(getattr(skeleton, "calibration_state", ""))
+        pose = {"countdown": "N-pose", "hold_still": "N-pose", "move": "T-pose, then a few steps"}.get(state)
+        return {"text": f"{state}: {skeleton.calibration_message}" if state else skeleton.calibration_message,
+                "pose": pose,
+                "suspect_sensors": [str(w) for w in getattr(skeleton, "mount_warnings", {}).values()]}
 
     def _sensor_status(self) -> dict[str, Any]:
         """The attached pipeline's per-sensor rows and fusion phases (the parts of `Pipeline.status()` shown)."""
