@@ -198,4 +198,6 @@ def test_publish_does_not_wait_for_a_stuck_stream():
         finally:
             stuck.close()
     assert server.published == 300 and client["sent"] <= 3 and client["behind"] >= 290  # stalled, not queued
-    assert np.percentile(durations, 99) < 0.002 and max(durations) < 0.05
+    # publish never waits on the stuck socket: a blocking write would stall for write_timeout_s (10 s);
+    # the bound leaves room for a loaded machine without turning this into a speed test
+    assert max(durations) < 0.5
