@@ -5,22 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from bodypad.errors import EndOfStream, SourceURLError
+from bodypad.errors import SourceURLError
 from bodypad.protocol import Framer, Hello, Sample, Scale
 from bodypad.transports import open_source
+from tests.sim.conftest import drain as drain_source
 
 
 def drain(url):
-    source = open_source(url)
-    source.open()
-    chunks = []
-    try:
-        while True:
-            chunks += source.read(0.1)
-    except EndOfStream:
-        pass
-    source.close()
-    return chunks
+    return drain_source(url)[1]
 
 
 def test_same_seed_same_bytes_other_seed_other_bytes():

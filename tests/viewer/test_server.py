@@ -5,7 +5,6 @@ import json
 import socket
 import time
 
-import numpy as np
 import pytest
 
 from bodypad.errors import BodypadError
