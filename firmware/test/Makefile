@@ -33,7 +33,7 @@ CXXSTRICT := -std=c++11 -Wall -Wextra -Werror -pedantic
 CORE_SRC := $(COMMON)/bodypad_protocol.c $(COMMON)/bodypad_node.c
 CORE_HDR := $(COMMON)/bodypad_protocol.h $(COMMON)/bodypad_node.h
 TEXT_SRC := $(HERE)/packet_text.c
-TEXT_HDR := $(HERE)/packet_text.h
+TEXT_HDR := $(HERE)/packet_text.h $(HERE)/check.h
 PROGRAMS := test_protocol c_encode c_decode c_scale
 
 IMU_LIB := $(FIRMWARE)/sensor_node/lib/imu
