@@ -95,7 +95,7 @@ class EventLog:
 def scenario_url(name: str, seed: int) -> tuple[str, float]:
     path = SCENARIOS / f"{name}.yaml"
     spec = read_scenario(path if path.exists() else name)
-    scripted = sum(s.duration_s for s in spec.steps if math.isfinite(s.duration_s))
+    scripted = spec.scripted_s
     where = str(path) if path.exists() else name
     duration = scripted + TAIL_S
     return f"sim://{where}?speed=max&seed={seed}&duration_s={duration:g}", duration
@@ -113,7 +113,7 @@ def play(profile: str, scenario: str, seed: int, truth: bool) -> dict[str, Any]:
 
 #: Every scenario starts with the calibration routine; what the body does during it (the routine's
 #: few steps) is calibration, not a gesture to detect. Outputs during it still count as false.
-PRELUDE_S = sum(s.duration_s for s in read_scenario("calibration").steps if s.duration_s != math.inf)
+PRELUDE_S = read_scenario("calibration").scripted_s
 
 
 def score(profile: str, truth_events: list[Any], emitted: list[tuple[float, Any]], duration_s: float,

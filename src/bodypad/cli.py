@@ -273,7 +273,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
             raise UsageError(f"--speed takes a positive number or max, not {speed!r}") from None
     from bodypad.sim.scenario import read_scenario
 
-    scripted_s = sum(step.duration_s for step in read_scenario(scenario).steps if step.duration_s != float("inf"))
+    scripted_s = read_scenario(scenario).scripted_s
     args.source = f"sim://{scenario}?speed={speed}&duration_s={scripted_s + DEMO_TAIL_S:g}"
     args.profile, args.output, args.fusion = profile, "log", "vqf"
     # The demo scenarios begin with the calibration routine (N-pose, T-pose, a few steps): the skeleton

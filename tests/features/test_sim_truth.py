@@ -26,7 +26,7 @@ class _Tick:
 
 #: The demo scenarios start with the calibration routine (``prelude: calibration``); scripted times
 #: below are from the end of it.
-PRELUDE_S = sum(s.duration_s for s in read_scenario("calibration").steps if s.duration_s != float("inf"))
+PRELUDE_S = read_scenario("calibration").scripted_s
 
 
 def play(name: str, until_s: float):

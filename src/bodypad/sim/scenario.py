@@ -75,6 +75,11 @@ class ScenarioSpec:
     steps: tuple[StepSpec, ...]
     source: str
 
+    @property
+    def scripted_s(self) -> float:
+        """Length of the finite steps, s (an endless last step not counted): when the script is over."""
+        return float(sum(s.duration_s for s in self.steps if math.isfinite(s.duration_s)))
+
 
 def builtin_names() -> list[str]:
     """Names of the scenarios shipped in `bodypad/sim/scenarios/`."""
