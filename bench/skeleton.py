@@ -273,7 +273,7 @@ def steps_gaitmap(tmp: Path, reference_python: str | None) -> tuple[dict, dict |
     body = BodyConfig(sensors=(SensorBinding(0, "left_foot", Mount.parse("+X+Y+Z")),
                                SensorBinding(1, "right_foot", Mount.parse("+X+Y+Z"))), pelvis="fixed")
     # acc peaks at heel strike reach 16.1 g: announce a 32 g range so nothing clips
-    _, poses = replay(f"replay://{path}?speed=max&acc_range_g=32", body)
+    _, poses = replay(f"replay://{path}?speed=max&tick_ms=0&acc_range_g=32", body)
     found = strikes_of(poses)
 
     def figures(det: dict[str, np.ndarray]) -> dict:
@@ -315,7 +315,7 @@ def steps_mobgap(tmp: Path, reference_python: str | None) -> tuple[dict, dict, l
         write_import_csv(path, d["t_s"], {"lower_back": (
             np.column_stack([d[f"acc_{a}_g"] for a in "xyz"]), "g",
             np.column_stack([d[f"gyr_{a}_dps"] for a in "xyz"]), "deg_s")})
-        _, poses = replay(f"replay://{path}?speed=max", body)
+        _, poses = replay(f"replay://{path}?speed=max&tick_ms=0", body)
         found = strikes_of(poses)
         det = sorted((t, side) for side in ("left", "right") for t in found[side])
         det_t = np.array([t for t, _ in det])
@@ -363,7 +363,7 @@ def run_qmt(tmp: Path) -> dict:
     write_import_csv(path, t, {name: (mat[name].acc, "m_s2", mat[name].gyr, "rad_s") for name in QMT_SENSORS})
     body = BodyConfig(sensors=tuple(SensorBinding(i, seg) for i, seg in enumerate(QMT_SENSORS.values())),
                       pelvis="sensor")
-    url = f"replay://{path}?speed=max&start_s={QMT_START_S - t[0]:g}"
+    url = f"replay://{path}?speed=max&tick_ms=0&start_s={QMT_START_S - t[0]:g}"
     stage, _ = replay(url, body, calibrate=CalibrationParams(countdown_s=0.0, motion_max_s=45.0))
     cal = stage.calibration
     if cal is None:

@@ -8,7 +8,10 @@ chunk; from a live (realtime) source, everything one read returned: when the sta
 the backlog becomes one tick instead of a growing delay. Chunks more than `max_backlog_s` older
 than the newest one in such a backlog are stale: they are still recorded and decoded (counters,
 sequence numbers and the sensor table see every frame) but their packets are dropped instead of
-handed to the stages, so even a long stall costs the stages at most that much catching up.
+handed to the stages, so even a long stall costs the stages at most that much catching up. From a
+source that is not paced (a replay at full speed) with a ``tick_s``, the chunks of each ``tick_s``
+of source time are one tick, and the ticks one read completes are fused in one call when the
+first stage can (``process_many``, the fusion stage).
 
 Requests between stages: the one way a later stage reaches an earlier one. A stage with
 ``take_requests() -> tuple[str, ...]`` is asked after every tick for requests it made (the rules
@@ -160,6 +163,7 @@ class Pipeline:
         #: Stale backlog chunks (and their packets) decoded but not handed to the stages.
         self.dropped_chunks = 0
         self.dropped_packets = 0
+        self._folded: list[Chunk] = []
         self._requesters: list[Any] = [s for s in self.stages if callable(getattr(s, "take_requests", None))]
         self._request_handlers: list[Any] = [s for s in self.stages if callable(getattr(s, "handle_request", None))]
 
@@ -178,8 +182,10 @@ class Pipeline:
         deadline = wall_start + duration_s if duration_s is not None else math.inf
         next_status = wall_start + self.status_interval_s
         reason = "stopped"
+        fold_s = 0.0
         try:
             self.source.open()
+            fold_s = float(getattr(self.source, "tick_s", 0.0) or 0.0)
             # Some sources learn their sensor names only when opened (a replay reads its header).
             self.sensors.names.update(getattr(self.source, "sensor_names", None) or {})
             log.debug("source open: %s (realtime=%s)", self.source.describe(), self.source.realtime)
@@ -192,12 +198,17 @@ class Pipeline:
                     chunks = self.source.read(min(READ_TIMEOUT_S, max(deadline - now, 0.0)))
                 except EndOfStream:
                     reason = "end of stream"
+                    if self._folded:
+                        self._handle_chunks(self._folded)
+                        self._folded = []
                     break
                 if chunks:
                     if self.source.realtime:
                         # A live source's backlog (the stages fell behind) is one tick: every sample
                         # still reaches fusion, the later stages run once on the newest state.
                         self._handle_chunks(chunks)
+                    elif fold_s > 0.0:
+                        self._fold(chunks, fold_s)
                     else:
                         for chunk in chunks:
                             self._handle_chunks((chunk,))
@@ -216,9 +227,51 @@ class Pipeline:
             self._shutdown()
         return RunSummary(reason, time.monotonic() - wall_start, self.source.now_s(), self.status())
 
-    def _handle_chunks(self, chunks: Sequence[Chunk]) -> None:
-        """Record and decode `chunks`, then run the stages once on all their packets (one tick)."""
+    def _fold(self, chunks: Sequence[Chunk], tick_s: float) -> None:
+        """A source that is not paced (``tick_s`` > 0): one tick per `tick_s` of source time. A tick is
+        run when the first chunk beyond its span arrives (or the stream ends); the ticks completed by
+        one read are run together (`_handle_groups`)."""
+        held = self._folded
+        groups: list[list[Chunk]] = []
+        span_s = tick_s * (1.0 - 1e-9)  # 4 chunks 5 ms apart are one 20 ms tick despite rounding
+        for chunk in chunks:
+            if held and chunk.t_s - held[0].t_s >= span_s:
+                groups.append(held)
+                held = self._folded = []
+            held.append(chunk)
+        if groups:
+            self._handle_groups(groups)
+
+    def _handle_groups(self, groups: list[list[Chunk]]) -> None:
+        """Run consecutive ticks (each a list of chunks). When the first stage has ``process_many(ticks)``
+        (the fusion stage), it takes them all in one call and the later stages run tick by tick; each
+        tick is accounted its share of the decoding and of that call."""
+        first = self.stages[0] if self.stages else None
+        many = getattr(first, "process_many", None)
+        if many is None or len(groups) == 1:
+            for group in groups:
+                self._handle_chunks(group)
+            return
         started = time.perf_counter()
+        ticks = [Tick(group[-1].t_s, tuple(self._decode(group)), self.sensors) for group in groups]
+        decoded = time.perf_counter()
+        values = many(ticks)
+        done = time.perf_counter()
+        n = len(groups)
+        decode_s, first_s = (decoded - started) / n, (done - decoded) / n
+        for group, tick, value in zip(groups, ticks, values, strict=True):
+            before = time.perf_counter()
+            self.latency["decode"].add(decode_s)
+            if tick.packets:
+                self.latency[first.name].add(first_s)  # type: ignore[union-attr]
+                if value is not None:
+                    self._run_stages(value, 1, before)
+            self.latency["tick"].add(decode_s + first_s + time.perf_counter() - before)
+            self.ticks += 1
+            self.chunks += len(group)
+
+    def _decode(self, chunks: Sequence[Chunk]) -> list[Packet]:
+        """Record and decode `chunks`; the packets for the stages (a live backlog's stale chunks left out)."""
         packets: list[Packet] = []
         stale_before_s = chunks[-1].t_s - self.max_backlog_s
         for chunk in chunks:
@@ -232,25 +285,33 @@ class Pipeline:
                 self.dropped_packets += len(decoded_now)
             else:
                 packets += decoded_now
+        return packets
+
+    def _handle_chunks(self, chunks: Sequence[Chunk]) -> None:
+        """Record and decode `chunks`, then run the stages once on all their packets (one tick)."""
+        started = time.perf_counter()
+        packets = self._decode(chunks)
         decoded = time.perf_counter()
         self.latency["decode"].add(decoded - started)
         if packets and self.stages:
-            value: Any = Tick(chunks[-1].t_s, tuple(packets), self.sensors)
-            before = decoded
-            for stage in self.stages:
-                value = stage.process(value)
-                after = time.perf_counter()
-                self.latency[stage.name].add(after - before)
-                before = after
-                if value is None:
-                    break
-            for requester in self._requesters:
-                for request in requester.take_requests():
-                    for handler in self._request_handlers:
-                        handler.handle_request(request)
+            self._run_stages(Tick(chunks[-1].t_s, tuple(packets), self.sensors), 0, decoded)
         self.latency["tick"].add(time.perf_counter() - started)
         self.ticks += 1
         self.chunks += len(chunks)
+
+    def _run_stages(self, value: Any, first: int, before: float) -> None:
+        """Stages from index `first` on `value` (timing each from `before`), then the requests between them."""
+        for stage in self.stages[first:]:
+            value = stage.process(value)
+            after = time.perf_counter()
+            self.latency[stage.name].add(after - before)
+            before = after
+            if value is None:
+                break
+        for requester in self._requesters:
+            for request in requester.take_requests():
+                for handler in self._request_handlers:
+                    handler.handle_request(request)
 
     def _watch_connection(self) -> None:
         connected = bool(self.source.status().get("connected", True))

@@ -233,6 +233,52 @@ def test_front_end_batch_equals_streaming_and_snapshot_resumes(name):
     assert c.status == d.status
 
 
+def _troubled(seed: int):
+    """Start-up, then motion with every kind of sample the front-end must correct, at jittered times."""
+    t, acc, gyr, mag, _ = still_then_moving(seconds_still=2.5, seconds_moving=3.0, seed=seed)
+    rng = np.random.default_rng(seed)
+    t = t + rng.uniform(-4e-4, 4e-4, t.shape)  # a real node's clock jitter (< 0.1 of the period)
+    acc, gyr, mag = acc.copy(), gyr.copy(), mag.copy()
+    acc[700] = np.nan
+    gyr[720, 1] = np.inf
+    t[760] = t[759]  # a repeated time stamp
+    t[800:] += 0.3  # a gap of lost samples
+    acc[840:940] = acc[840]  # stuck for 0.5 s
+    gyr[840:940] = gyr[840]
+    acc[960, 2] = 16 * G0  # saturated accelerometer
+    gyr[970, 0] = math.radians(2000.0)  # saturated gyroscope
+    mag[990] = np.nan
+    return t, acc, gyr, mag
+
+
+@pytest.mark.parametrize("name", sorted(FILTERS))
+@pytest.mark.parametrize("mounted", [False, True])
+def test_update_many_leaves_the_state_streaming_leaves(name, mounted):
+    spec = SensorSpec(RATE, has_mag=True, acc_range_m_s2=16 * G0, gyr_range_rad_s=math.radians(2000.0))
+    mount = "+X-Z+Y" if mounted else None
+    for seed in (0, 1):
+        t, acc, gyr, mag = _troubled(seed)
+        streamed = SensorFusion(spec, name, mount=mount)
+        each = np.empty((len(t), 4))
+        for i in range(len(t)):
+            streamed.update(float(t[i]), acc[i], gyr[i], mag[i])
+            each[i] = streamed.quat
+        batched = SensorFusion(spec, name, mount=mount)
+        rng = np.random.default_rng(seed)
+        cuts = np.unique(np.concatenate([[0, len(t)], rng.integers(0, len(t), 12)]))
+        quats = np.concatenate([batched.update_many(t[a:b], acc[a:b], gyr[a:b], mag[a:b])
+                                for a, b in zip(cuts[:-1], cuts[1:], strict=True)])
+        np.testing.assert_array_equal(quats, each)
+        np.testing.assert_array_equal(batched.quat, streamed.quat)
+        assert batched.get_state()["front"] == streamed.get_state()["front"]
+        assert batched.status == streamed.status
+        assert batched.counters == streamed.counters
+        counters = streamed.counters
+        corrected = ["bad_value", "bad_time", "gaps", "stuck", "acc_saturated", "gyr_saturated"]
+        assert all(counters[k] > 0 for k in corrected + (["mag_missing"] if streamed.filter.use_mag else [])), \
+            counters
+
+
 def test_spec_from_hello_uses_the_announced_ranges():
     from bodypad.protocol.packets import Hello
 

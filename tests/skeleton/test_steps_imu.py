@@ -15,8 +15,8 @@ from bodypad.protocol import Hello, Sample, Scale, encode_packet
 from bodypad.recording import SessionWriter
 from bodypad.sim.placement import FOOT_PLACEMENT, LOWER_BACK_PLACEMENT, PAPER_PLACEMENT
 from bodypad.sim.simulation import Simulation
+from bodypad.stages import pose_stages
 from bodypad.stages.fusion import FusionStage
-from bodypad.stages.skeleton import SkeletonStage
 from bodypad.transports import open_source
 from bodypad.transports.base import Chunk
 from tests.skeleton.helpers import Keep
@@ -159,7 +159,7 @@ steps:
 """
 
 
-def _walk(tmp_path, placements, pelvis="fixed", seed=4, options=""):
+def _walk(tmp_path, placements, pelvis="fixed", seed=4, options="", tick_s=0.0):
     path = tmp_path / "walk.yaml"
     path.write_text(WALK)
     n = len(placements)
@@ -169,9 +169,11 @@ def _walk(tmp_path, placements, pelvis="fixed", seed=4, options=""):
                                    noise="mpu6050", seed=seed, mount="aligned",
                                    dropouts=source.simulation.dropouts)
     source.sensor_names = dict(source.simulation.sensor_names)
+    source.tick_s = tick_s  # > 0: ticks of that much time, as a replay at full speed makes them
     body = BodyConfig(sensors=tuple(SensorBinding(i, p.name) for i, p in enumerate(placements)), pelvis=pelvis)
-    stage, keep = SkeletonStage(body), Keep()
-    Pipeline(source, [FusionStage(), stage, keep]).run()
+    stages = pose_stages(None, body, None, calibrate=False)
+    keep = Keep()
+    Pipeline(source, [*stages, keep]).run()
     found = {side: np.array([t for p in keep.values if p.gait for t in getattr(p.gait, side).heel_strikes_s])
              for side in ("left", "right")}
     return source.simulation.heel_strikes_s, found, keep.values
@@ -192,6 +194,17 @@ FIRST_STEP_TOLERANCE_S = 0.4
 TRUNK_TOLERANCE_S = 0.1
 
 
+def test_ticks_of_many_samples_give_the_heel_strikes_ticks_of_one_sample_give(tmp_path):
+    # A replay at full speed poses every 20 ms (a live run that fell behind, a whole backlog): the foot
+    # detectors still see every sample, at its own time, and find the same contacts.
+    _, per_sample, _ = _walk(tmp_path, FOOT_PLACEMENT)
+    _, folded, _ = _walk(tmp_path, FOOT_PLACEMENT, tick_s=0.04)
+    for side in ("left", "right"):
+        assert folded[side].size == per_sample[side].size > 5
+        # sample times come from the device clock's spacing in a folded tick, from arrival otherwise
+        np.testing.assert_allclose(folded[side], per_sample[side], atol=1e-3)
+
+
 def test_only_foot_sensors_give_every_heel_strike_of_the_walk(tmp_path):
     truth, found, poses = _walk(tmp_path, FOOT_PLACEMENT)
     first = min(truth["left"].min(), truth["right"].min())
@@ -207,8 +220,9 @@ def test_only_foot_sensors_give_every_heel_strike_of_the_walk(tmp_path):
     assert walking[-1] <= last + 1.6  # the ramp-out step, then one step's stop time
 
 
-def test_only_a_lower_back_sensor_gives_the_steps_of_the_walk(tmp_path):
-    truth, found, poses = _walk(tmp_path, (LOWER_BACK_PLACEMENT,), pelvis="sensor")
+@pytest.mark.parametrize("tick_s", [0.0, 0.02])
+def test_only_a_lower_back_sensor_gives_the_steps_of_the_walk(tmp_path, tick_s):
+    truth, found, poses = _walk(tmp_path, (LOWER_BACK_PLACEMENT,), pelvis="sensor", tick_s=tick_s)
     every_truth = np.sort(np.concatenate([truth["left"], truth["right"]]))
     every_found = np.sort(np.concatenate([found["left"], found["right"]]))
     err = _nearest_error_s(every_truth, every_found)

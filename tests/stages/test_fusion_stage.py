@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 
 from bodypad.core import quat
+from bodypad.core.frames import Mount
+from bodypad.errors import EndOfStream
 from bodypad.pipeline import Pipeline
 from bodypad.protocol import Hello, Sample, encode_packet
 from bodypad.protocol.timebase import DeviceClock
@@ -85,3 +87,63 @@ def test_device_clock_unwraps_32_bit_microseconds():
     assert clock.seconds(15_000) == pytest.approx(4294.982296)
     clock.reset()
     assert clock.seconds(1_000) == pytest.approx(0.001)
+
+
+def _ticks(url, per_tick):
+    """The source's chunks decoded and grouped `per_tick` chunks to a tick, as the pipeline hands them on."""
+    from bodypad.pipeline import Tick
+    from bodypad.protocol import Framer
+    from bodypad.sensors import SensorTable
+
+    source, framer, table = open_source(url), Framer(), SensorTable()
+    source.open()
+    chunks = []
+    try:
+        while True:
+            chunks += source.read(0.0)
+    except EndOfStream:
+        pass
+    for start in range(0, len(chunks), per_tick):
+        group = chunks[start:start + per_tick]
+        yield Tick(group[-1].t_s, tuple(p for c in group for p in framer.feed(c.data)), table)
+
+
+@pytest.mark.parametrize("filter_name", ["vqf", "paper-ekf"])
+def test_a_tick_of_many_samples_fuses_as_one_sample_per_tick_does(filter_name):
+    # the calibration routine and walking, with magnetometers, lost frames and a sensor silent for 1 s
+    url = "sim://fps-demo?speed=max&duration_s=12&seed=3&mag=true&loss=0.02&dropout=2:5-6"
+    single, folded = FusionStage(filter_name), FusionStage(filter_name)
+    out_single = [v for v in map(single.process, _ticks(url, 1)) if v is not None][-1]
+    out_folded = [v for v in map(folded.process, _ticks(url, 40)) if v is not None][-1]
+    assert out_single.updated == out_folded.updated and out_single.t_s == out_folded.t_s
+    for sid, q in out_single.quat.items():
+        np.testing.assert_array_equal(out_folded.quat[sid], q)
+    assert out_folded.acc_m_s2 == out_single.acc_m_s2 and out_folded.gyr_rad_s == out_single.gyr_rad_s
+    assert folded.status() == single.status()
+
+
+@pytest.mark.parametrize("filter_name", ["vqf", "paper-alg2"])
+def test_process_many_gives_what_process_gives_tick_by_tick(filter_name):
+    url = "sim://fps-demo?speed=max&duration_s=12&seed=5&mag=true&loss=0.02&dropout=4:6-7"
+    one, many = FusionStage(filter_name, mounts={3: Mount.parse("+X-Z+Y")}), \
+        FusionStage(filter_name, mounts={3: Mount.parse("+X-Z+Y")})
+    one.earlier_for = many.earlier_for = frozenset({0, 3, 7})  # e.g. the sensors step detectors read
+    ticks = list(_ticks(url, 4))  # 20 ms ticks, as a replay at full speed makes them
+    expected = [one.process(t) for t in ticks]
+    got = []
+    for start in range(0, len(ticks), 64):
+        got += many.process_many(ticks[start:start + 64])
+    assert len(got) == len(expected) and any(a.earlier for a in got if a is not None)
+    for a, b in zip(got, expected, strict=True):
+        assert (a is None) == (b is None)
+        if a is None:
+            continue
+        assert (a.t_s, a.updated, a.acc_m_s2, a.gyr_rad_s) == (b.t_s, b.updated, b.acc_m_s2, b.gyr_rad_s)
+        assert a.earlier == b.earlier and set(a.earlier) <= {0, 3, 7} & a.updated
+        for rows in a.earlier.values():  # 4 samples a tick, less where frames were lost
+            ages = [age for age, _, _ in rows]
+            assert 1 <= len(rows) <= 3 and ages == sorted(ages, reverse=True) and ages[-1] > 0
+        assert a.quat.keys() == b.quat.keys()
+        for sid in a.quat:
+            np.testing.assert_array_equal(a.quat[sid], b.quat[sid])
+    assert many.status() == one.status()

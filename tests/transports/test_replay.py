@@ -207,7 +207,7 @@ def test_events_are_not_delivered_as_chunks(tmp_path):
 
 @pytest.mark.parametrize(("query", "match"), [
     ("colour=red", r"unknown option 'colour' \(options: acc_range_g, end_s, gyr_range_dps, loop, "
-                   r"mag_range_uT, speed, start_s\); grammar: replay://FILE"),
+                   r"mag_range_uT, speed, start_s, tick_ms\); grammar: replay://FILE"),
     ("speed=0", "bad value '0' for 'speed'"),
     ("speed=-2", "bad value '-2' for 'speed'"),
     ("speed=fast", "bad value 'fast' for 'speed'"),
@@ -215,6 +215,8 @@ def test_events_are_not_delivered_as_chunks(tmp_path):
     ("loop=maybe", "bad value 'maybe' for 'loop'"),
     ("start_s=2&end_s=1", r"end_s \(1.0\) must be greater than start_s \(2.0\)"),
     ("acc_range_g=8", "acc_range_g apply only to .csv files"),
+    ("tick_ms=-5&speed=max", "bad value '-5' for 'tick_ms'"),
+    ("tick_ms=10", "tick_ms applies to speed=max only"),
 ])
 def test_bad_options(tmp_path, query, match):
     with pytest.raises(SourceURLError, match=match) as info:

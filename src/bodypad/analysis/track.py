@@ -154,7 +154,7 @@ def poses_from_session(path: str | Path, *, filter_name: str | None = None, body
     p = Path(path).expanduser().resolve()
     if not p.is_file():
         raise AnalysisError(f"{path}: no such session file (give the path of a .bpr recording or a pose .csv)")
-    url = "replay://" + quote(str(p)) + "?speed=max"
+    url = "replay://" + quote(str(p)) + "?speed=max&tick_ms=0"  # a pose for every recorded chunk
     if start_s is not None:
         url += f"&start_s={start_s}"
     if end_s is not None:

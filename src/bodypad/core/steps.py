@@ -13,10 +13,11 @@ Order of preference (the first the sensor sites allow):
    from the report, not from the contact, so that the detector's delay (up to its ``latency_s``) does
    not leave both feet "down" between two steps.
 
-Signals come from the fusion stage's latest mounted-frame sample per sensor (``Orientations.acc_m_s2``,
-``gyr_rad_s``) and its orientation (mounted frame to world, z up). Foot axes are the segment frame
-when the sensor is calibrated (``M·v``, M the mounting), otherwise the mounted frame itself (declare
-a ``mount`` that makes the board's x point to the toe and y to the left). The trunk detector needs
+Signals come from the fusion stage's mounted-frame samples per sensor (``Orientations.acc_m_s2``,
+``gyr_rad_s``, and ``earlier`` when a tick holds several: each is fed at its own time) and its
+orientation (mounted frame to world, z up). Foot axes are the segment frame when the sensor is
+calibrated (``M·v``, M the mounting), otherwise the mounted frame itself (declare a ``mount`` that
+makes the board's x point to the toe and y to the left). The trunk detector needs
 only the world vertical, which fusion knows without calibration. Pure: no clocks, no I/O.
 """
 
@@ -91,21 +92,19 @@ class StepSource:
         if self.kind == "feet":
             for side in SIDES:
                 sid = self.sensor_ids[side]
-                acc, gyr = acc_all.get(sid), gyr_all.get(sid)
-                if acc is None or gyr is None or sid not in value.updated:
-                    continue
                 cal = calibration.sensors.get(sid) if calibration is not None else None
-                if cal is not None:
-                    acc, gyr = Q.rotate(cal.mount_quat, np.array([acc, gyr]))
-                ic = self._feet[side].update(t_s, *foot_axes(acc, gyr))
-                if ic is not None:
-                    strikes[side].append(ic)
+                for t_i, acc, gyr in _samples(t_s, value, sid, acc_all, gyr_all):
+                    if cal is not None:
+                        acc, gyr = Q.rotate(cal.mount_quat, np.array([acc, gyr]))
+                    ic = self._feet[side].update(t_i, *foot_axes(acc, gyr))
+                    if ic is not None:
+                        strikes[side].append(ic)
             return {side: self._feet[side].phase for side in SIDES}, strikes
         sid = self.sensor_ids["trunk"]
-        acc, gyr, q = acc_all.get(sid), gyr_all.get(sid), value.quat.get(sid)
-        if acc is not None and gyr is not None and q is not None and sid in value.updated:
+        q = value.quat.get(sid)
+        for t_i, acc, gyr in _samples(t_s, value, sid, acc_all, gyr_all) if q is not None else ():
             world = Q.rotate(q, np.array([acc, gyr]))
-            found = self._trunk.update(t_s, float(world[0, 2]) - STANDARD_GRAVITY_M_S2, float(world[1, 2]))
+            found = self._trunk.update(t_i, float(world[0, 2]) - STANDARD_GRAVITY_M_S2, float(world[1, 2]))
             if found is not None:
                 ic, side = found
                 if self._last is not None and 0.0 < ic - self._last[0] < 2.0:
@@ -118,3 +117,13 @@ class StepSource:
             if t_s - reported < min(SWING_FRACTION * self._interval_s, MAX_SWING_S):
                 phase["right" if side == "left" else "left"] = "swing"
         return phase, strikes
+
+
+def _samples(t_s: float, value: Any, sid: int, acc_all: dict[int, Any], gyr_all: dict[int, Any]) -> list[tuple]:
+    """Sensor `sid`'s samples in this tick as ``(t_s, acc, gyr)``, oldest first: the earlier ones
+    (``Orientations.earlier``, timed back from the tick by their age) and the latest; [] when not updated."""
+    acc, gyr = acc_all.get(sid), gyr_all.get(sid)
+    if acc is None or gyr is None or sid not in value.updated:
+        return []
+    earlier = (getattr(value, "earlier", None) or {}).get(sid, ())
+    return [*((t_s - age_s, a, g) for age_s, a, g in earlier), (t_s, acc, gyr)]

@@ -36,6 +36,8 @@ def pose_stages(fusion: str | None = None, body: Any = None, calibration: Any = 
         if isinstance(calibration, str | Path):
             calibration = load_calibration(calibration)
         skeleton = SkeletonStage(config, calibration)
+        if skeleton.steps is not None:  # foot or trunk step detectors see every sample of a tick
+            stages[0].earlier_for = frozenset(skeleton.steps.sensor_ids.values())
         if calibration is None if calibrate is None else calibrate:
             skeleton.calibrate()
         stages.append(skeleton)

@@ -9,6 +9,7 @@ ranges change rebuilds that sensor's filter (the node restarted with another con
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,6 +21,8 @@ from bodypad.pipeline import Tick
 from bodypad.protocol import Hello, Sample
 from bodypad.protocol.timebase import DeviceClock
 
+Vec3 = tuple[float, float, float]
+
 
 @dataclass(frozen=True, slots=True)
 class Orientations:
@@ -28,6 +31,9 @@ class Orientations:
     `updated` holds the sensors that had a new sample in this tick; their health is in
     `FusionStage.status()` (built on request, not per tick). `acc_m_s2` / `gyr_rad_s`: the latest
     sample of each updated sensor, scaled and mounted (the filter's input frame), for step detectors.
+    `earlier`: for the sensors named in `FusionStage.earlier_for`, the tick's samples before the latest
+    one, oldest first, as ``(age_s, acc_m_s2, gyr_rad_s)`` (age: device-clock seconds before the latest
+    sample), so that a detector sees every sample when a tick holds several.
     """
 
     t_s: float
@@ -35,6 +41,7 @@ class Orientations:
     updated: frozenset[int]
     acc_m_s2: dict[int, tuple[float, float, float]] = field(default_factory=dict)
     gyr_rad_s: dict[int, tuple[float, float, float]] = field(default_factory=dict)
+    earlier: dict[int, list[tuple[float, Vec3, Vec3]]] = field(default_factory=dict)
 
 
 class _Sensor:
@@ -68,11 +75,15 @@ class FusionStage:
         self.mounts = dict(mounts or {})
         self._sensors: dict[int, _Sensor] = {}
         self.samples_before_hello: dict[int, int] = {}
+        #: Sensor ids whose earlier samples in a tick go into `Orientations.earlier` (step detectors).
+        self.earlier_for: frozenset[int] = frozenset()
 
     def process(self, tick: Tick) -> Orientations | None:
         updated: set[int] = set()
         acc_now: dict[int, tuple[float, float, float]] = {}
         gyr_now: dict[int, tuple[float, float, float]] = {}
+        keep, t_now = self.earlier_for, {}
+        earlier: dict[int, list[tuple[float, Vec3, Vec3]]] = {}
         sensors = self._sensors
         for packet in tick.packets:
             if isinstance(packet, Sample):
@@ -88,11 +99,16 @@ class FusionStage:
                     km = sensor.mag_k
                     mag = (mag[0] * km, mag[1] * km, mag[2] * km)
                 acc, gyr = (ax * ka, ay * ka, az * ka), (gx * kg, gy * kg, gz * kg)
-                sensor.fusion.update(sensor.clock.seconds(packet.t_device_us), acc, gyr, mag)
-                updated.add(packet.sensor_id)
+                t_dev = sensor.clock.seconds(packet.t_device_us)
+                sensor.fusion.update(t_dev, acc, gyr, mag)
+                sid = packet.sensor_id
+                if sid in keep and sid in acc_now:
+                    earlier.setdefault(sid, []).append((t_now[sid], acc_now[sid], gyr_now[sid]))
+                t_now[sid] = t_dev
+                updated.add(sid)
                 m = sensor.fusion.mount
-                acc_now[packet.sensor_id] = m.apply3(*acc) if m is not None else acc
-                gyr_now[packet.sensor_id] = m.apply3(*gyr) if m is not None else gyr
+                acc_now[sid] = m.apply3(*acc) if m is not None else acc
+                gyr_now[sid] = m.apply3(*gyr) if m is not None else gyr
             elif isinstance(packet, Hello):
                 known = sensors.get(packet.sensor_id)
                 if known is None or not _same_config(known.hello, packet):
@@ -101,8 +117,88 @@ class FusionStage:
                     known.hello = packet
         if not updated:
             return None
+        for sid, rows in earlier.items():
+            rows[:] = [(t_now[sid] - t, a, g) for t, a, g in rows]
         return Orientations(tick.t_s, {sid: s.fusion.quat for sid, s in sensors.items()}, frozenset(updated),
-                            acc_now, gyr_now)
+                            acc_now, gyr_now, earlier)
+
+    def process_many(self, ticks: Sequence[Tick]) -> list[Orientations | None]:
+        """`process` for consecutive ticks at once (a replay at full speed): the same values in a list, from
+        one `SensorFusion.update_many` call per sensor over all of the ticks' samples.
+
+        Ticks in which a HELLO introduces or reconfigures a sensor, or a sample arrives before its
+        sensor's HELLO, are processed one by one."""
+        sensors = self._sensors
+        runs: dict[int, list[tuple[int, Sample]]] = {}
+        for j, tick in enumerate(ticks):
+            for packet in tick.packets:
+                if isinstance(packet, Sample):
+                    if packet.sensor_id not in sensors:
+                        return [self.process(t) for t in ticks]
+                    runs.setdefault(packet.sensor_id, []).append((j, packet))
+                elif isinstance(packet, Hello):
+                    known = sensors.get(packet.sensor_id)
+                    if known is None or not _same_config(known.hello, packet):
+                        return [self.process(t) for t in ticks]
+        for tick in ticks:  # same configuration: only the stored HELLO changes
+            for packet in tick.packets:
+                if isinstance(packet, Hello):
+                    sensors[packet.sensor_id].hello = packet
+        n_ticks = len(ticks)
+        quat_at: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        latest: dict[int, tuple[list[tuple[float, float, float]], list[tuple[float, float, float]]]] = {}
+        before = {sid: s.fusion.quat for sid, s in sensors.items()}
+        first_of: dict[int, tuple[np.ndarray, list[float]]] = {}
+        for sid, run in runs.items():
+            sensor = sensors[sid]
+            samples = [p for _, p in run]
+            tick_of = np.fromiter((j for j, _ in run), dtype=np.int64, count=len(run))
+            t_s = sensor.clock.seconds_many(np.array([p.t_device_us for p in samples], dtype=np.int64))
+            acc = np.array([p.acc_raw for p in samples], dtype=np.float64) * sensor.acc_k
+            gyr = np.array([p.gyr_raw for p in samples], dtype=np.float64) * sensor.gyr_k
+            mag = None
+            if sensor.fusion.filter.use_mag:
+                mag = np.array([p.mag_raw if p.mag_raw is not None else (np.nan,) * 3 for p in samples],
+                               dtype=np.float64) * sensor.mag_k
+            quats = sensor.fusion.update_many(t_s, acc, gyr, mag)
+            # per tick: the last of this sensor's samples up to its end (-1: none yet in this block)
+            last = np.searchsorted(tick_of, np.arange(n_ticks), side="right") - 1
+            has = np.bincount(tick_of, minlength=n_ticks) > 0
+            quat_at[sid] = (quats, last, has)
+            m = sensor.fusion.mount
+            if m is not None:
+                acc, gyr = m.apply(acc), m.apply(gyr)
+            latest[sid] = ([tuple(v) for v in acc.tolist()], [tuple(v) for v in gyr.tolist()])
+            if sid in self.earlier_for:
+                first_of[sid] = (np.searchsorted(tick_of, np.arange(n_ticks), side="left"), t_s.tolist())
+        out: list[Orientations | None] = []
+        for j, tick in enumerate(ticks):
+            quat: dict[int, np.ndarray] = {}
+            updated: set[int] = set()
+            acc_now: dict[int, tuple[float, float, float]] = {}
+            gyr_now: dict[int, tuple[float, float, float]] = {}
+            earlier: dict[int, list[tuple[float, Vec3, Vec3]]] = {}
+            for sid in sensors:
+                entry = quat_at.get(sid)
+                if entry is None:
+                    quat[sid] = before[sid]
+                    continue
+                quats, last, has = entry
+                row = int(last[j])
+                quat[sid] = quats[row] if row >= 0 else before[sid]
+                if has[j]:
+                    updated.add(sid)
+                    acc_rows, gyr_rows = latest[sid]
+                    acc_now[sid] = acc_rows[row]
+                    gyr_now[sid] = gyr_rows[row]
+                    if sid in first_of:
+                        starts, times = first_of[sid]
+                        start = int(starts[j])
+                        if start < row:
+                            earlier[sid] = [(times[row] - times[i], acc_rows[i], gyr_rows[i])
+                                            for i in range(start, row)]
+            out.append(Orientations(tick.t_s, quat, frozenset(updated), acc_now, gyr_now, earlier) if updated else None)
+        return out
 
     def close(self) -> None:
         """Nothing held: orientations are values."""

@@ -38,6 +38,9 @@ class Transport(ABC):
     OPTIONS: ClassVar[dict[str, Option]] = {}
     #: True when chunks arrive at the pace of the source clock (live, paced replay, paced sim).
     realtime: bool = True
+    #: For a source that is not realtime: the source time one pipeline tick spans (the chunks of that
+    #: much time are decoded and fused together, then posed once). 0: one tick per chunk.
+    tick_s: float = 0.0
 
     def __init__(self, url: SourceURL) -> None:
         self.url = url

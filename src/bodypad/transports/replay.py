@@ -2,7 +2,7 @@
 
 Grammar::
 
-    replay://FILE[?speed=1][&start_s=0][&end_s=END][&loop=0]
+    replay://FILE[?speed=1][&start_s=0][&end_s=END][&loop=0][&tick_ms=20]
     replay://FILE.csv[?...same...][&acc_range_g=16][&gyr_range_dps=2000][&mag_range_uT=4912]
 
 FILE is a path as written after ``replay://``: relative to the current directory
@@ -16,6 +16,10 @@ Options:
 
 - ``speed``: playback rate, a number > 0 (times real time; 1 = as recorded) or ``max`` (as fast
   as the reader takes chunks; then `realtime` is False).
+- ``tick_ms``: at ``speed=max`` only, how much recorded time the pipeline takes as one tick, in
+  milliseconds (default 20): every sample of it is decoded and fused, then the body is posed and the
+  rules run once, as a game polls 50 times a second. ``0`` poses after every recorded chunk, as a
+  paced replay does (the recording's own chunking; several times slower).
 - ``start_s``, ``end_s``: play only chunks whose time, counted in seconds from the recording's
   first chunk, is in ``[start_s, end_s)``. Default: everything.
 - ``loop``: ``1``/``true`` to start again after the last chunk, forever. Each lap's times are
@@ -54,6 +58,8 @@ from bodypad.transports.url import Option, SourceURL, boolean, non_negative_floa
 
 #: Most chunks one `read` returns (bounds the work per call at ``speed=max``).
 MAX_CHUNKS_PER_READ = 256
+#: Recorded time per pipeline tick at ``speed=max`` (the ``tick_ms`` option), milliseconds.
+DEFAULT_TICK_MS = 20.0
 #: Lap length used when a lap holds a single chunk (seconds).
 SINGLE_CHUNK_LAP_S = 1.0
 
@@ -93,11 +99,12 @@ class ReplayTransport(Transport):
 
     scheme = "replay"
     GRAMMAR = (
-        "replay://FILE[?speed=X|max][&start_s=S][&end_s=S][&loop=0|1], and for FILE.csv also "
+        "replay://FILE[?speed=X|max][&tick_ms=MS][&start_s=S][&end_s=S][&loop=0|1], and for FILE.csv also "
         "[&acc_range_g=G][&gyr_range_dps=D][&mag_range_uT=U]"
     )
     OPTIONS = {
         "speed": Option(speed_value, 1.0, "playback rate: times real time (> 0) or max"),
+        "tick_ms": Option(non_negative_float, DEFAULT_TICK_MS, "speed=max: recorded ms per tick (0: per chunk)"),
         "start_s": Option(non_negative_float, 0.0, "window start, s from the first chunk"),
         "end_s": Option(non_negative_float, None, "window end (exclusive), s from the first chunk"),
         "loop": Option(boolean, False, "start again after the last chunk"),
@@ -129,6 +136,12 @@ class ReplayTransport(Transport):
                 f"grammar: {self.GRAMMAR}"
             )
         self.realtime = math.isfinite(self.speed)
+        if self.realtime and "tick_ms" in given:
+            raise SourceURLError(
+                f"{url.raw}: tick_ms applies to speed=max only (a paced replay poses after every chunk): remove it "
+                f"or add speed=max; grammar: {self.GRAMMAR}"
+            )
+        self.tick_s = 0.0 if self.realtime else self.options["tick_ms"] / 1000.0
         self.metadata: dict[str, Any] = {}
         self.sensor_names: dict[int, str] = {}
         self.clipped: dict[str, int] = {}

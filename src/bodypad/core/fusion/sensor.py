@@ -43,6 +43,8 @@ from bodypad.core.fusion.base import FusionConfigError, OrientationFilter, Vec3
 from bodypad.core.fusion.registry import DEFAULT_FILTER, make_filter
 
 _DEG = math.pi / 180.0
+#: Shortest run of clean samples `SensorFusion.update_many` hands the filter in one call.
+BATCH_MIN = 8
 _KEEP_STILL = H.Phase.KEEP_STILL
 
 
@@ -309,6 +311,40 @@ class SensorFusion:
             self._still_done(n, s)
             self._blk_n = 0
 
+    def _still_many(self, t_s: list[float], gyr: list[list[float]], acc: list[list[float]]) -> None:
+        """`_still` for consecutive samples (mounted), the block kept in local variables: the same numbers."""
+        gyr_dev2, acc_dev2, still_min_s = self._gyr_dev2, self._acc_dev2, self._still_min_s
+        n, t0 = self._blk_n, self._blk_t0
+        s0, s1, s2, s3, s4, s5 = self._blk_sum
+        for t, (gx, gy, gz), (ax, ay, az) in zip(t_s, gyr, acc, strict=True):
+            if n:
+                k = 1.0 / n
+                d0 = gx - s0 * k
+                d1 = gy - s1 * k
+                d2 = gz - s2 * k
+                e0 = ax - s3 * k
+                e1 = ay - s4 * k
+                e2 = az - s5 * k
+                if d0 * d0 + d1 * d1 + d2 * d2 > gyr_dev2 or e0 * e0 + e1 * e1 + e2 * e2 > acc_dev2:
+                    n = 0
+            if n == 0:
+                s0, s1, s2, s3, s4, s5 = gx, gy, gz, ax, ay, az
+                t0 = t
+                n = 1
+                continue
+            s0 += gx
+            s1 += gy
+            s2 += gz
+            s3 += ax
+            s4 += ay
+            s5 += az
+            n += 1
+            if t - t0 >= still_min_s:
+                self._still_done(n, [s0, s1, s2, s3, s4, s5])
+                n = 0
+        self._blk_n, self._blk_t0 = n, t0
+        self._blk_sum = [s0, s1, s2, s3, s4, s5]
+
     def _still_done(self, n: int, s: list[float]) -> None:
         hp = self.health
         bx, by, bz = s[0] / n, s[1] / n, s[2] / n
@@ -345,6 +381,81 @@ class SensorFusion:
             self._phase = H.Phase.RUNNING
 
     # -- batches -----------------------------------------------------------------------------------------
+    def update_many(self, t_s: NDArray[np.float64], acc_m_s2: NDArray[np.float64], gyr_rad_s: NDArray[np.float64],
+                    mag_uT: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """`update` over (N,) times and (N, 3) float arrays: the orientation after each sample (N, 4), and
+        the same state as N calls of `update` leave.
+
+        A run of at least `BATCH_MIN` samples that needs none of the front-end's corrections (a running
+        sensor whose start-up bias is settled; values finite, in range and unsaturated; time steps
+        positive and within ``max_gap_s``; no repeated sample; every magnetometer value present when
+        used) goes to the filter's `update_batch` in one call; the samples around it one by one.
+        """
+        n = t_s.shape[0]
+        quats = np.empty((n, 4))
+        i = 0
+        while i < n:
+            clean = self._clean_prefix(t_s[i:], acc_m_s2[i:], gyr_rad_s[i:], None if mag_uT is None else mag_uT[i:]) \
+                if n - i >= BATCH_MIN else 0
+            if clean >= BATCH_MIN:
+                j = i + clean
+                quats[i:j] = self._update_clean(t_s[i:j], acc_m_s2[i:j], gyr_rad_s[i:j],
+                                                None if mag_uT is None else mag_uT[i:j])
+            else:
+                j = min(n, i + BATCH_MIN)
+                tl, al, gl = t_s[i:j].tolist(), acc_m_s2[i:j].tolist(), gyr_rad_s[i:j].tolist()
+                ml = mag_uT[i:j].tolist() if mag_uT is not None else None
+                f = self.filter
+                for k in range(j - i):
+                    self.update(tl[k], al[k], gl[k], None if ml is None else ml[k])
+                    quats[i + k] = f.quat
+            i = j
+        return quats
+
+    def _clean_prefix(self, t_s: NDArray[np.float64], acc: NDArray[np.float64], gyr: NDArray[np.float64],
+                      mag: NDArray[np.float64] | None) -> int:
+        """How many leading samples `update_many` may give the filter without the per-sample front-end."""
+        if self._phase is not H.Phase.RUNNING or self._bias_source == "none" or self._t_last is None:
+            return 0
+        amax, gmax = np.abs(acc).max(axis=1), np.abs(gyr).max(axis=1)
+        steps = np.diff(t_s, prepend=self._t_last)
+        ok = (amax <= self._acc_max) & (gmax <= self._gyr_max) & (steps > 0.0) & (steps <= self._max_gap_s)
+        if self._acc_sat is not None:
+            ok &= amax < self._acc_sat
+        if self._gyr_sat is not None:
+            ok &= gmax < self._gyr_sat
+        if self._use_mag:
+            if mag is None:
+                return 0
+            ok &= np.isfinite(mag).all(axis=1)
+        rows = np.concatenate([acc, gyr], axis=1)
+        ok[1:] &= (rows[1:] != rows[:-1]).any(axis=1)
+        if self._prev is not None and tuple(rows[0].tolist()) == self._prev:
+            ok[0] = False
+        # NaN compares False everywhere above, so non-finite values and times are not ok
+        return int(ok.argmin()) if not ok.all() else int(ok.shape[0])
+
+    def _update_clean(self, t_s: NDArray[np.float64], acc: NDArray[np.float64], gyr: NDArray[np.float64],
+                      mag: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        """`update` for samples `_clean_prefix` admitted, in one filter call: orientations (N, 4)."""
+        n = t_s.shape[0]
+        c = self._counts
+        c["samples"] += n
+        dts = np.diff(t_s, prepend=self._t_last)
+        self._bad_t_run = 0
+        self._t_last = float(t_s[-1])
+        self._prev = tuple(acc[-1].tolist() + gyr[-1].tolist())
+        self._same_run = 0
+        self._stuck_now = False
+        m = self.mount
+        if m is not None:
+            acc, gyr = m.apply(acc), m.apply(gyr)
+            if mag is not None:
+                mag = m.apply(mag)
+        self._still_many(t_s.tolist(), gyr.tolist(), acc.tolist())
+        c["used"] += n
+        return self.filter.update_batch(acc, gyr, mag if self._use_mag else None, dts)
+
     def update_batch(
         self, t_s: ArrayLike, acc_m_s2: ArrayLike, gyr_rad_s: ArrayLike, mag_uT: ArrayLike | None = None
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:

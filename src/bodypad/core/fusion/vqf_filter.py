@@ -137,10 +137,17 @@ class VqfFilter(OrientationFilter):
         mag_uT: ArrayLike | None = None,
         dt_s: ArrayLike | None = None,
     ) -> NDArray[np.float64]:
-        """(N, 3) arrays -> (N, 4); at the nominal rate this runs in compiled code (same numbers as `update`)."""
+        """(N, 3) arrays -> (N, 4), in compiled code (same numbers as `update`) unless a step spans more than
+        one sampling period: a jittered step is integrated as `update` does it, by scaling its rate
+        reading by ``dt_s / Ts``."""
         acc, gyr, mag, dts = _batch_inputs(acc_m_s2, gyr_rad_s, mag_uT, dt_s)
-        if dts is not None and not np.all(np.abs(dts - self.dt_s) <= 1e-9 * self.dt_s):
-            return super().update_batch(acc, gyr, mag, dts)
+        if dts is not None:
+            ts = self.dt_s
+            off = np.abs(dts - ts) > 1e-9 * ts
+            if off.any():
+                if np.any(np.maximum(1.0, np.round(dts[off] / ts)) != 1.0):
+                    return super().update_batch(acc, gyr, mag, dts)
+                gyr = gyr * np.where(off, dts / ts, 1.0)[:, None]
         if acc.shape[0] == 0:
             return np.empty((0, 4))
         if mag is not None and self.use_mag:
