@@ -14,7 +14,11 @@ Then, in this one process:
    newest sample when the output call returned. CPU is this process's CPU time (all threads) over
    the wall time of the run, as a fraction of one core.
 2. Throughput: the same session through freshly built stages with ``replay://SESSION?speed=max``;
-   the factor is recorded seconds per wall second.
+   the factor is recorded seconds per wall second. At full speed a replay poses once per 20 ms of
+   recording (its ``tick_ms`` default; every sample is still decoded and fused, each read's samples
+   per sensor in one call); ``replay_per_chunk_x_realtime`` is the same with ``tick_ms=0`` (a pose
+   per recorded chunk, as the real-time run makes them), and ``replay_same_events`` says whether both
+   replays sent the same presses and releases in the same order.
 3. Decode only: every recorded chunk fed to a fresh `Framer` (framing, COBS, CRC, packet decode),
    one timing per chunk: ``decode_only_p99_ms``. The pipeline's own ``decode`` step (framer plus the
    sensor table) in the real-time run is ``pipeline_decode_p99_ms``.
@@ -97,15 +101,22 @@ class Age:
         pass
 
 
+def press_release(backend: Any) -> list[tuple[str, str]]:
+    """The presses and releases a record backend received, in order (other calls left out)."""
+    return [(c[0], c[1]) for c in getattr(backend, "calls", ()) if c[0] in ("press", "release")]
+
+
 def make_backend(name: str, sink: io.TextIOBase) -> Any:
     return create_backend("log", stream=sink) if name == "log" else create_backend("record")
 
 
 def run_session(url: str, backend_name: str, window: int, sink: io.TextIOBase,
-                probe: bool = False) -> tuple[Pipeline, Any, float, float, Age | None]:
-    """Run the fps stages on `url`; the pipeline, its summary, wall and CPU seconds, and the age probe."""
+                probe: bool = False) -> tuple[Pipeline, Any, float, float, Age | None, Any]:
+    """Run the fps stages on `url`; the pipeline, its summary, wall and CPU seconds, the age probe and the
+    output backend."""
     source = open_source(url)
-    stages: list[Any] = build_stages(source, PROFILE, None, backend=make_backend(backend_name, sink))
+    backend = make_backend(backend_name, sink)
+    stages: list[Any] = build_stages(source, PROFILE, None, backend=backend)
     age = None
     if probe:
         stamp = Stamp()
@@ -114,7 +125,7 @@ def run_session(url: str, backend_name: str, window: int, sink: io.TextIOBase,
     pipeline = Pipeline(source, stages, latency_window=window)
     cpu0, wall0 = time.process_time(), time.perf_counter()
     summary = pipeline.run()
-    return pipeline, summary, time.perf_counter() - wall0, time.process_time() - cpu0, age
+    return pipeline, summary, time.perf_counter() - wall0, time.process_time() - cpu0, age, backend
 
 
 def decode_only_ms(session_path: Path, passes: int = 3) -> tuple[list[float], list[float]]:
@@ -143,7 +154,7 @@ def profile_session(url: str, backend_name: str, sink: io.TextIOBase, top: int) 
     """Run `url` at full speed under cProfile; print the costliest functions and each stage's share, per tick."""
     profiler = cProfile.Profile()
     profiler.enable()
-    pipeline, _, wall, _, _ = run_session(url, backend_name, 16, sink)
+    pipeline, _, wall, _, _, _ = run_session(url, backend_name, 16, sink)
     profiler.disable()
     raw = pstats.Stats(profiler).stats  # type: ignore[attr-defined]
     ticks = max(pipeline.ticks, 1)
@@ -186,7 +197,7 @@ def main() -> int:
         window = len(chunks) + 16
         print(f"input: {sim_url} recorded to a session: {len(chunks)} chunks over {span_s:.1f} s")
 
-        pipeline, summary, wall_s, cpu_s, age = run_session(f"replay://{session}?speed=1", args.backend, window,
+        pipeline, summary, wall_s, cpu_s, age, _ = run_session(f"replay://{session}?speed=1", args.backend, window,
                                                             sink, probe=True)
         tick = percentile_summary(pipeline.latency["tick"].values_ms())
         steps = {name: percentile_summary(stats.values_ms()) for name, stats in pipeline.latency.items()}
@@ -197,8 +208,15 @@ def main() -> int:
 
         decode_wall, decode_thread = decode_only_ms(session)
         decode, decode_cpu = percentile_summary(decode_wall), percentile_summary(decode_thread)
-        fast, _, fast_wall_s, fast_cpu_s, _ = run_session(f"replay://{session}?speed=max", args.backend, 16, sink)
+        fast, _, fast_wall_s, fast_cpu_s, _, fast_out = run_session(f"replay://{session}?speed=max", args.backend,
+                                                                    16, sink)
         replay_x = span_s / fast_wall_s
+        tick_ms = fast.source.tick_s * 1000.0
+        per_chunk, _, chunk_wall_s, chunk_cpu_s, _, chunk_out = run_session(
+            f"replay://{session}?speed=max&tick_ms=0", args.backend, 16, sink)
+        same_events = None
+        if args.backend == "record":
+            same_events = press_release(fast_out) == press_release(chunk_out)
         if args.profile_top > 0:
             profile_session(f"replay://{session}?speed=max", args.backend, sink, args.profile_top)
 
@@ -220,9 +238,12 @@ def main() -> int:
     print_table(["step", "count", "p50_ms", "p99_ms", "max_ms", "mean_ms"], rows)
     cpu_frac = cpu_s / wall_s
     print(f"CPU: {cpu_s:.2f} s over {wall_s:.2f} s wall = {cpu_frac:.3f} of one core")
-    print(f"throughput (replay speed=max, same session): {span_s:.1f} s in {fast_wall_s:.2f} s wall = "
-          f"{replay_x:.1f}x real time ({fast.ticks} ticks, {fast_cpu_s:.2f} s CPU: "
+    print(f"throughput (replay speed=max, same session, a pose per {tick_ms:g} ms): {span_s:.1f} s in "
+          f"{fast_wall_s:.2f} s wall = {replay_x:.1f}x real time ({fast.ticks} ticks, {fast_cpu_s:.2f} s CPU: "
           f"{span_s / fast_cpu_s:.1f}x real time per CPU second)")
+    print(f"  with tick_ms=0 (a pose per recorded chunk): {chunk_wall_s:.2f} s wall = {span_s / chunk_wall_s:.1f}x "
+          f"real time ({per_chunk.ticks} ticks, {span_s / chunk_cpu_s:.1f}x per CPU second)"
+          + ("" if same_events is None else f"; same presses and releases as at tick_ms={tick_ms:g}: {same_events}"))
     print(f"expected by issue 11: p99 well under 2 ms ({'met' if tick['p99_ms'] < 2.0 else 'NOT met'}), replay at "
           f"least 50x real time ({'met' if replay_x >= 50 else 'NOT met'})")
     if args.json:
@@ -238,7 +259,10 @@ def main() -> int:
             "mean_ms": tick["mean_ms"], "age_at_output_p50_ms": age_summary["p50_ms"],
             "age_at_output_p99_ms": age_summary["p99_ms"],
             "pipeline_decode_p99_ms": steps["decode"]["p99_ms"],
-            "replay_x_realtime_per_cpu_s": round(span_s / fast_cpu_s, 2),
+            "replay_x_realtime_per_cpu_s": round(span_s / fast_cpu_s, 2), "replay_tick_ms": tick_ms,
+            "replay_per_chunk_x_realtime": round(span_s / chunk_wall_s, 2),
+            "replay_per_chunk_x_realtime_per_cpu_s": round(span_s / chunk_cpu_s, 2),
+            "replay_same_events": same_events,
             "stages_cpu_p50_ms": stages_cpu["p50_ms"], "stages_cpu_p99_ms": stages_cpu["p99_ms"],
             "stage_p50_ms": {k: v["p50_ms"] for k, v in steps.items() if k not in ("decode", "tick", "stamp", "age")},
             "stage_p99_ms": {k: v["p99_ms"] for k, v in steps.items() if k not in ("decode", "tick", "stamp", "age")},
