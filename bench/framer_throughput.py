@@ -2,10 +2,12 @@
 
 Builds a realistic stream (10 sensors, SAMPLE or SAMPLE_MAG frames, a HELLO every 2 s and a STATUS
 every second per sensor, as `sim://` and the firmware send them), feeds it through
-`bodypad.protocol.Framer` in chunks the size a USB-serial read or a UDP datagram delivers, and
-reports frames per second. The target is 10 sensors x 1 kHz = 10,000 frames/s. As a reference, the
-same stream is decoded by the `cobs` package (C extension) plus `binascii` CRC and `struct`
-unpacking, with no resynchronisation or counters, when that package is installed.
+`bodypad.protocol.Framer` in chunks the size a USB-serial read or a UDP datagram delivers (and in
+the larger chunks a full-speed replay reads), and reports frames per second, for `Framer.feed`
+(one packet object per frame) and `Framer.feed_columns` (numpy columns). The target is 10 sensors x
+1 kHz = 10,000 frames/s. As a reference, the same stream is decoded by the `cobs` package (C
+extension) plus `binascii` CRC and `struct` unpacking, with no resynchronisation or counters, when
+that package is installed.
 
 Usage: python bench/framer_throughput.py [--seconds-of-data 10] [--json]
 """
@@ -24,6 +26,10 @@ from _common import best_of, emit_json, print_table  # noqa: E402
 from bodypad.protocol import Framer, Hello, Sample, Status, encode_packet  # noqa: E402
 
 TARGET_FRAMES_PER_S = 10 * 1000
+
+#: Bytes per read: a small USB-serial read, ~40 frames (a 20 ms replay tick of 10 sensors x 200 Hz),
+#: a UDP-datagram-sized read, and ~2600 frames (a 1.3 s replay step at full speed).
+CHUNK_SIZES = (64, 1024, 4096, 65536)
 
 
 def build_stream(seconds: float, rate_hz: int = 1000, sensors: int = 10, mag: bool = False) -> tuple[bytes, int]:
@@ -60,6 +66,14 @@ def decode_all(chunks: list[bytes], frames: int) -> None:
     assert framer.stats.frames_ok == frames and framer.stats.frames_bad == 0
 
 
+def decode_all_columns(chunks: list[bytes], frames: int) -> None:
+    framer = Framer()
+    decoded = 0
+    for chunk in chunks:
+        decoded += len(framer.feed_columns(chunk))
+    assert decoded == framer.stats.frames_ok == frames and framer.stats.frames_bad == 0
+
+
 def reference_decode(chunks: list[bytes]) -> int:
     """Split, COBS-decode with the C `cobs` package, check CRC, unpack: the bare minimum."""
     from cobs import cobs
@@ -90,7 +104,7 @@ def main() -> int:
     rows = []
     for mag in (False, True):
         stream, frames = build_stream(args.seconds_of_data, mag=mag)
-        for chunk_size in (64, 4096):
+        for chunk_size in CHUNK_SIZES:
             chunks = chunks_of(stream, chunk_size)
 
             seconds = best_of(args.repeats, lambda chunks=chunks, frames=frames: decode_all(chunks, frames))
@@ -98,6 +112,11 @@ def main() -> int:
             fps = frames / seconds
             entry = {"frames": frames, "frames_per_s": round(fps), "margin_x": round(fps / TARGET_FRAMES_PER_S, 1),
                      "mb_per_s": round(len(stream) / seconds / 1e6, 2)}
+            col_seconds = best_of(args.repeats, lambda chunks=chunks, frames=frames: decode_all_columns(chunks, frames))
+            col_fps = frames / col_seconds
+            entry["columns_frames_per_s"] = round(col_fps)
+            entry["columns_us_per_frame"] = round(col_seconds / frames * 1e6, 3)
+            entry["columns_speedup_x"] = round(col_fps / fps, 1)
             ref_fps = None
             try:
                 ref_seconds = best_of(args.repeats, lambda chunks=chunks: reference_decode(chunks))
@@ -106,14 +125,18 @@ def main() -> int:
             except ImportError:
                 pass
             results[name] = entry
-            rows.append([name, frames, fps, fps / TARGET_FRAMES_PER_S, entry["mb_per_s"],
-                         ref_fps if ref_fps else "(pip install cobs)"])
+            rows.append([name, frames, fps, fps / TARGET_FRAMES_PER_S, entry["mb_per_s"], col_fps,
+                         entry["columns_us_per_frame"], col_fps / fps, ref_fps if ref_fps else "(pip install cobs)"])
     print(f"bodypad Framer decode throughput; target {TARGET_FRAMES_PER_S:,} frames/s (10 sensors x 1 kHz)")
-    print_table(["stream", "frames", "frames/s", "margin x", "MB/s", "reference cobs+crc frames/s"], rows)
+    print_table(["stream", "frames", "frames/s", "margin x", "MB/s", "columns frames/s", "columns us/frame",
+                 "columns speedup x", "reference cobs+crc frames/s"], rows)
     if args.json:
         worst = min(r["frames_per_s"] for r in results.values())
+        columns_worst = min(r["columns_frames_per_s"] for r in results.values())
         emit_json({"target_frames_per_s": TARGET_FRAMES_PER_S, "worst_frames_per_s": worst,
-                   "worst_margin_x": round(worst / TARGET_FRAMES_PER_S, 1), "cases": results})
+                   "worst_margin_x": round(worst / TARGET_FRAMES_PER_S, 1),
+                   "columns_worst_frames_per_s": columns_worst, "chunk_sizes": list(CHUNK_SIZES),
+                   "cases": results})
     return 0
 
 

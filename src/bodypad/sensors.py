@@ -6,13 +6,20 @@ Fed by the pipeline with decoded packets on the source clock; holds no I/O.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from bodypad.protocol import Hello, ImuModel, Packet, Sample, Scale, Status
+import numpy as np
+
+from bodypad.protocol import Decoded, Hello, ImuModel, Packet, Sample, SampleColumns, Scale, Status
+from bodypad.protocol.columns import group_rows
 
 #: Window over which the sample rate is measured, seconds of source time.
 RATE_WINDOW_S = 1.0
+
+#: Below this many samples `observe_columns` loops instead of grouping by sensor.
+_LOOP_BELOW = 256
 
 
 @dataclass(slots=True)
@@ -76,6 +83,58 @@ class SensorTable:
         elif isinstance(packet, Status):
             state.status = packet
         return state
+
+    def observe_columns(self, samples: SampleColumns, t_s: np.ndarray | float) -> None:
+        """`observe` each of `samples` in order; t_s: (N,) source times of arrival, s, or one for all.
+
+        Other packets still go through `observe`, in stream order with these (`observe_decoded`).
+        """
+        n = len(samples)
+        if n == 0:
+            return
+        times = np.broadcast_to(np.asarray(t_s, dtype=np.float64), (n,))
+        if n < _LOOP_BELOW:
+            get = self._get
+            for sid, t in zip(samples.sensor_id.tolist(), times.tolist(), strict=True):
+                state = get(sid, t)
+                state.samples += 1
+                state.last_sample_s = t
+                state._recent_s.append(t)
+                if state.hello is None:
+                    state.samples_without_hello += 1
+            return
+        order, groups = group_rows(samples.sensor_id)
+        ordered = times[order]
+        for sid, start, stop in groups:  # in order of first appearance, as sensors join the table
+            stamps = ordered[start:stop].tolist()
+            state = self._get(sid, stamps[0])
+            state.samples += stop - start
+            state.last_sample_s = stamps[-1]
+            state._recent_s.extend(stamps)
+            if state.hello is None:
+                state.samples_without_hello += stop - start
+
+    def observe_decoded(self, decoded: Decoded, t_s: float | np.ndarray,
+                        others_t_s: Sequence[float] | None = None) -> None:
+        """`observe` every packet of a `Framer.feed_columns` result in stream order: the samples at `t_s`
+        (one time for all, or (N,) per sample), the other packets at `others_t_s` (one per entry of
+        ``decoded.others``; default `t_s` when that is one time)."""
+        done = 0
+        samples = decoded.samples
+        times = np.broadcast_to(np.asarray(t_s, dtype=np.float64), (len(samples),))
+        if others_t_s is None:
+            if np.ndim(t_s):
+                raise ValueError("per-sample times need others_t_s for the other packets")
+            others_t_s = [float(t_s)] * len(decoded.others)  # type: ignore[arg-type]
+        for (before, _end, packet), t_other in zip(decoded.others, others_t_s, strict=True):
+            state = self.sensors.get(packet.sensor_id)
+            if before > done and (state is None or (state.hello is None and isinstance(packet, Hello))):
+                # where order matters (a sensor new to the table, its first HELLO) take the samples first
+                self.observe_columns(samples.take(slice(done, before)), times[done:before])
+                done = before
+            self.observe(packet, t_other)
+        if done < len(samples):
+            self.observe_columns(samples.take(slice(done, None)) if done else samples, times[done:])
 
     def stale(self, now_s: float) -> list[int]:
         return [sid for sid, s in sorted(self.sensors.items()) if s.is_stale(now_s, self.stale_after_s)]

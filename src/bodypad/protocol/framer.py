@@ -11,12 +11,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
+from bodypad.protocol.columns import GATHER_PAD, SAMPLE_DECODERS, Decoded, SampleColumns, decode_sample_pieces
 from bodypad.protocol.framing import MAX_ENCODED_FRAME, decode_encoded_frame
 from bodypad.protocol.packets import Hello, Packet, PacketType, Sample, raw_frame_size
-from bodypad.protocol.sequence import SequenceStats
+from bodypad.protocol.sequence import SequenceStats, observe_sequences
 
 #: Encoded (COBS) sizes of every known packet type, longest first; COBS adds one byte below 254.
 KNOWN_ENCODED_SIZES = tuple(sorted({raw_frame_size(t) + 1 for t in PacketType}, reverse=True))
+_GATHER_PADDING = bytes(GATHER_PAD)
 
 
 @dataclass(slots=True)
@@ -83,6 +87,87 @@ class Framer:
             elif piece:
                 self._decode_piece(piece, out, counted=False)
             # an empty piece is idle fill between delimiters
+        self._keep_tail(tail)
+        return out
+
+    def feed_columns(self, data: bytes) -> Decoded:
+        """`feed`, with the samples returned as numpy columns; same packets, counters and state.
+
+        Pieces of the SAMPLE / SAMPLE_MAG encoded sizes are checked and parsed in bulk
+        (`columns.decode_sample_pieces`); every other piece, and every piece rejected there, takes
+        the per-piece path of `feed` in its place in the stream. `end` positions index `data`.
+        Pays off from about a hundred frames per call; for a few frames `feed` is cheaper.
+        """
+        stats = self.stats
+        stats.bytes_in += len(data)
+        offset = len(self._pending)
+        buf = b"".join((self._pending, data, _GATHER_PADDING))
+        total = len(buf) - len(_GATHER_PADDING)
+        stream = np.frombuffer(buf, np.uint8)
+        delimiters = np.flatnonzero(stream[:total] == 0)
+        if len(delimiters) == 0:
+            self._keep_tail(buf[:total])
+            return Decoded.empty()
+        bounds = np.empty(len(delimiters) + 1, np.intp)
+        bounds[0] = -1
+        bounds[1:] = delimiters
+        lengths = delimiters - bounds[:-1] - 1
+        overflowed = self._overflowed
+        self._overflowed = False
+        parts: list[SampleColumns] = []
+        decoded: list[np.ndarray] = []  # piece indices decoded in bulk
+        handled = 0
+        for size in SAMPLE_DECODERS:
+            candidates = np.flatnonzero(lengths == size)
+            if overflowed and len(candidates) and candidates[0] == 0:
+                candidates = candidates[1:]  # the end of an over-long run: the per-piece path
+            if len(candidates):
+                ends = delimiters[candidates]
+                ok, columns = decode_sample_pieces(stream, ends - size, size, ends - offset)
+                parts.append(columns)
+                decoded.append(candidates[ok])
+                handled += len(columns)
+        if handled == np.count_nonzero(lengths) and not overflowed:
+            slow = ()
+        else:
+            todo = lengths != 0
+            if overflowed:
+                todo[0] = True  # counted already, even if empty
+            for done in decoded:
+                todo[done] = False
+            slow = np.flatnonzero(todo)
+        others: list[tuple[int, int, Packet]] = []
+        slow_samples: list[Sample] = []
+        slow_ends: list[int] = []
+        if len(slow):
+            check = self._check_piece
+            for index, start, stop in zip(slow.tolist(), (bounds[slow] + 1).tolist(), delimiters[slow].tolist(),
+                                          strict=True):
+                packet = check(buf[start:stop], overflowed and index == 0)
+                if packet is None:
+                    continue
+                if isinstance(packet, Sample):
+                    slow_samples.append(packet)
+                    slow_ends.append(stop - offset)
+                else:
+                    others.append((0, stop - offset, packet))
+        if slow_samples:
+            parts.append(SampleColumns.from_packets(slow_samples, slow_ends))
+        samples = SampleColumns.concat(parts)
+        if len(parts) > 1:
+            samples = samples.take(np.argsort(samples.end))
+        if others and len(samples):
+            before = np.searchsorted(samples.end, [end for _, end, _ in others]).tolist()
+            others = [(b, end, packet) for b, (_, end, packet) in zip(before, others, strict=True)]
+        stats.frames_ok += len(samples) + len(others)
+        observe_sequences(stats.sequence, samples.sensor_id, samples.seq,
+                          [(b, p.sensor_id) for b, _, p in others if isinstance(p, Hello)])
+        self._keep_tail(buf[int(delimiters[-1]) + 1:total])
+        return Decoded(samples, tuple(others))
+
+    def _keep_tail(self, tail: bytes) -> None:
+        """Hold the bytes after the last delimiter until the next chunk."""
+        stats = self.stats
         if len(tail) > MAX_ENCODED_FRAME:
             # No delimiter for longer than any frame: keep only what could still end in a frame.
             drop = len(tail) - MAX_ENCODED_FRAME
@@ -93,9 +178,14 @@ class Framer:
             stats.bytes_discarded += drop
             tail = tail[drop:]
         self._pending = bytearray(tail)
-        return out
 
     def _decode_piece(self, piece: bytes, out: list[Packet], counted: bool) -> None:
+        packet = self._check_piece(piece, counted)
+        if packet is not None:
+            self._accept(packet, out)
+
+    def _check_piece(self, piece: bytes, counted: bool) -> Packet | None:
+        """Decode one piece, counting errors, resyncs and recoveries; the packet, or None if none."""
         stats = self.stats
         if len(piece) > MAX_ENCODED_FRAME:
             result: Packet | str = "oversize"
@@ -111,12 +201,12 @@ class Framer:
                 if not counted and result != "oversize":
                     setattr(stats, result, getattr(stats, result) + 1)
                 stats.bytes_discarded += len(piece) + 1
-                return
+                return None
             # Garbage ran into a good frame with no delimiter between: drop only the garbage.
             result, size = recovered
             stats.bytes_discarded += len(piece) - size
             stats.recovered += 1
-        self._accept(result, out)
+        return result
 
     @staticmethod
     def _recover_tail(piece: bytes) -> tuple[Packet, int] | None:
