@@ -10,8 +10,8 @@ than the newest one in such a backlog are stale: they are still recorded and dec
 sequence numbers and the sensor table see every frame) but their packets are dropped instead of
 handed to the stages, so even a long stall costs the stages at most that much catching up. From a
 source that is not paced (a replay at full speed) with a ``tick_s``, the chunks of each ``tick_s``
-of source time are one tick, and the ticks one read completes are fused in one call when the
-first stage can (``process_many``, the fusion stage).
+of source time are one tick, and the ticks one read completes are decoded at once and fused in one
+call when the first stage can (``process_block``, the fusion stage, given a `TickBlock`).
 
 Requests between stages: the one way a later stage reaches an earlier one. A stage with
 ``take_requests() -> tuple[str, ...]`` is asked after every tick for requests it made (the rules
@@ -36,8 +36,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+import numpy as np
+
 from bodypad.errors import EndOfStream
-from bodypad.protocol import Framer, Packet
+from bodypad.protocol import Decoded, Framer, Packet
 from bodypad.sensors import SensorTable
 from bodypad.transports.base import Chunk, Transport
 
@@ -57,6 +59,34 @@ class Tick:
     t_s: float
     packets: tuple[Packet, ...]
     sensors: SensorTable
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class TickBlock:
+    """Consecutive ticks decoded together (a replay at full speed): `t_s` (T,) each tick's source time,
+    `decoded` every packet of them column-wise (`bodypad.protocol.Decoded`), `sample_tick` (N,) and
+    `other_tick` (one per ``decoded.others`` entry) the tick each belongs to."""
+
+    t_s: tuple[float, ...]
+    decoded: Decoded
+    sample_tick: np.ndarray
+    other_tick: tuple[int, ...]
+    sensors: SensorTable
+
+    def ticks(self) -> list[Tick]:
+        """The same as one `Tick` each (packets in stream order), for a stage that takes ticks one by one."""
+        packets: list[list[Packet]] = [[] for _ in self.t_s]
+        samples = self.decoded.samples.packets()
+        tick_of = self.sample_tick.tolist()
+        done = 0
+        for (before, _end, packet), j in zip(self.decoded.others, self.other_tick, strict=True):
+            for i in range(done, before):
+                packets[tick_of[i]].append(samples[i])
+            packets[j].append(packet)
+            done = before
+        for i in range(done, len(samples)):
+            packets[tick_of[i]].append(samples[i])
+        return [Tick(t, tuple(p), self.sensors) for t, p in zip(self.t_s, packets, strict=True)]
 
 
 class Stage(Protocol):
@@ -243,32 +273,53 @@ class Pipeline:
             self._handle_groups(groups)
 
     def _handle_groups(self, groups: list[list[Chunk]]) -> None:
-        """Run consecutive ticks (each a list of chunks). When the first stage has ``process_many(ticks)``
-        (the fusion stage), it takes them all in one call and the later stages run tick by tick; each
-        tick is accounted its share of the decoding and of that call."""
+        """Run consecutive ticks (each a list of chunks). When the first stage has ``process_block`` (the
+        fusion stage), their bytes are decoded in one `Framer.feed_columns` call, that stage takes them
+        as one `TickBlock` and the later stages run tick by tick; each tick is accounted its share of the
+        decoding and of that call."""
         first = self.stages[0] if self.stages else None
-        many = getattr(first, "process_many", None)
-        if many is None or len(groups) == 1:
+        block_stage = getattr(first, "process_block", None)
+        if block_stage is None or len(groups) == 1:
             for group in groups:
                 self._handle_chunks(group)
             return
         started = time.perf_counter()
-        ticks = [Tick(group[-1].t_s, tuple(self._decode(group)), self.sensors) for group in groups]
+        block = self._decode_block(groups)
         decoded = time.perf_counter()
-        values = many(ticks)
+        values = block_stage(block)
         done = time.perf_counter()
         n = len(groups)
         decode_s, first_s = (decoded - started) / n, (done - decoded) / n
-        for group, tick, value in zip(groups, ticks, values, strict=True):
+        has_packets = np.zeros(n, dtype=bool)
+        has_packets[block.sample_tick] = True
+        has_packets[list(block.other_tick)] = True
+        for j, (group, value) in enumerate(zip(groups, values, strict=True)):
             before = time.perf_counter()
             self.latency["decode"].add(decode_s)
-            if tick.packets:
+            if has_packets[j]:
                 self.latency[first.name].add(first_s)  # type: ignore[union-attr]
                 if value is not None:
                     self._run_stages(value, 1, before)
             self.latency["tick"].add(decode_s + first_s + time.perf_counter() - before)
             self.ticks += 1
             self.chunks += len(group)
+
+    def _decode_block(self, groups: list[list[Chunk]]) -> TickBlock:
+        """Record the groups' chunks and decode their bytes at once; a sample's arrival time is its chunk's."""
+        chunks = [chunk for group in groups for chunk in group]
+        if self.recorder is not None:
+            for chunk in chunks:
+                self.recorder.write_chunk(chunk)
+        decoded = self.framer.feed_columns(b"".join(chunk.data for chunk in chunks))
+        # chunk k holds the bytes up to bounds[k]; a frame belongs to the chunk holding its delimiter
+        bounds = np.cumsum([len(chunk.data) for chunk in chunks])
+        chunk_t = np.array([chunk.t_s for chunk in chunks])
+        chunk_tick = np.repeat(np.arange(len(groups)), [len(group) for group in groups])
+        sample_chunk = np.searchsorted(bounds, decoded.samples.end, side="right")
+        other_chunk = np.searchsorted(bounds, [end for _, end, _ in decoded.others], side="right")
+        self.sensors.observe_decoded(decoded, chunk_t[sample_chunk], chunk_t[other_chunk].tolist())
+        return TickBlock(tuple(group[-1].t_s for group in groups), decoded, chunk_tick[sample_chunk],
+                         tuple(chunk_tick[other_chunk].tolist()), self.sensors)
 
     def _decode(self, chunks: Sequence[Chunk]) -> list[Packet]:
         """Record and decode `chunks`; the packets for the stages (a live backlog's stale chunks left out)."""

@@ -235,8 +235,14 @@ def test_front_end_batch_equals_streaming_and_snapshot_resumes(name):
 
 def _troubled(seed: int):
     """Start-up, then motion with every kind of sample the front-end must correct, at jittered times."""
-    t, acc, gyr, mag, _ = still_then_moving(seconds_still=2.5, seconds_moving=3.0, seed=seed)
+    t, acc, gyr, mag, _ = still_then_moving(seconds_still=2.5, seconds_moving=7.0, seed=seed)
     rng = np.random.default_rng(seed)
+    # held still again for 3 s after the motion, on an accelerometer reading 15 % high: a still period
+    # while running, whose |acc| at rest is checked (and flagged); the gyroscope as noisy as a swaying
+    # body, its consecutive differences now and then beyond the still threshold
+    acc, gyr = acc.copy(), gyr.copy()
+    acc[1100:1700] = 1.15 * acc[1100] + rng.normal(0.0, 0.05, (600, 3))
+    gyr[1100:1700] = BIAS + rng.normal(0.0, 0.012, (600, 3))
     t = t + rng.uniform(-4e-4, 4e-4, t.shape)  # a real node's clock jitter (< 0.1 of the period)
     acc, gyr, mag = acc.copy(), gyr.copy(), mag.copy()
     acc[700] = np.nan
@@ -263,16 +269,18 @@ def test_update_many_leaves_the_state_streaming_leaves(name, mounted):
         for i in range(len(t)):
             streamed.update(float(t[i]), acc[i], gyr[i], mag[i])
             each[i] = streamed.quat
-        batched = SensorFusion(spec, name, mount=mount)
         rng = np.random.default_rng(seed)
-        cuts = np.unique(np.concatenate([[0, len(t)], rng.integers(0, len(t), 12)]))
-        quats = np.concatenate([batched.update_many(t[a:b], acc[a:b], gyr[a:b], mag[a:b])
-                                for a, b in zip(cuts[:-1], cuts[1:], strict=True)])
-        np.testing.assert_array_equal(quats, each)
-        np.testing.assert_array_equal(batched.quat, streamed.quat)
-        assert batched.get_state()["front"] == streamed.get_state()["front"]
-        assert batched.status == streamed.status
-        assert batched.counters == streamed.counters
+        # the whole recording in one call, and in calls of random lengths
+        for cuts in ([0, len(t)], np.unique(np.concatenate([[0, len(t)], rng.integers(0, len(t), 12)]))):
+            batched = SensorFusion(spec, name, mount=mount)
+            quats = np.concatenate([batched.update_many(t[a:b], acc[a:b], gyr[a:b], mag[a:b])
+                                    for a, b in zip(cuts[:-1], cuts[1:], strict=True)])
+            np.testing.assert_array_equal(quats, each)
+            np.testing.assert_array_equal(batched.quat, streamed.quat)
+            assert batched.get_state()["front"] == streamed.get_state()["front"]
+            assert batched.status == streamed.status
+            assert batched.counters == streamed.counters
+        assert streamed.status.acc_norm_at_rest_m_s2 > 1.1 * G0  # the still period after the motion
         counters = streamed.counters
         corrected = ["bad_value", "bad_time", "gaps", "stuck", "acc_saturated", "gyr_saturated"]
         assert all(counters[k] > 0 for k in corrected + (["mag_missing"] if streamed.filter.use_mag else [])), \

@@ -122,22 +122,34 @@ def test_a_tick_of_many_samples_fuses_as_one_sample_per_tick_does(filter_name):
     assert folded.status() == single.status()
 
 
+class OneTickAtATime(FusionStage):
+    """The fusion stage without its block path: the pipeline hands it one tick at a time."""
+
+    process_block = None
+
+
+def _folded_run(stage, url, tick_s=0.02):
+    source = open_source(url)
+    source.tick_s = tick_s  # the ticks of a replay at full speed
+    keep = Last()
+    keep.values = []
+    keep.process = lambda value: keep.values.append(value) or value
+    pipeline = Pipeline(source, [stage, keep])
+    pipeline.run()
+    return pipeline, keep.values
+
+
 @pytest.mark.parametrize("filter_name", ["vqf", "paper-alg2"])
-def test_process_many_gives_what_process_gives_tick_by_tick(filter_name):
+def test_a_block_of_ticks_fuses_as_the_ticks_one_by_one(filter_name):
+    # magnetometers, lost frames, a sensor silent for 1 s, a mounted board, the calibration routine
     url = "sim://fps-demo?speed=max&duration_s=12&seed=5&mag=true&loss=0.02&dropout=4:6-7"
-    one, many = FusionStage(filter_name, mounts={3: Mount.parse("+X-Z+Y")}), \
-        FusionStage(filter_name, mounts={3: Mount.parse("+X-Z+Y")})
-    one.earlier_for = many.earlier_for = frozenset({0, 3, 7})  # e.g. the sensors step detectors read
-    ticks = list(_ticks(url, 4))  # 20 ms ticks, as a replay at full speed makes them
-    expected = [one.process(t) for t in ticks]
-    got = []
-    for start in range(0, len(ticks), 64):
-        got += many.process_many(ticks[start:start + 64])
-    assert len(got) == len(expected) and any(a.earlier for a in got if a is not None)
+    block, one = FusionStage(filter_name, mounts={3: Mount.parse("+X-Z+Y")}), \
+        OneTickAtATime(filter_name, mounts={3: Mount.parse("+X-Z+Y")})
+    block.earlier_for = one.earlier_for = frozenset({0, 3, 7})  # e.g. the sensors step detectors read
+    run_block, got = _folded_run(block, url)
+    run_one, expected = _folded_run(one, url)
+    assert len(got) == len(expected) > 500 and any(a.earlier for a in got)
     for a, b in zip(got, expected, strict=True):
-        assert (a is None) == (b is None)
-        if a is None:
-            continue
         assert (a.t_s, a.updated, a.acc_m_s2, a.gyr_rad_s) == (b.t_s, b.updated, b.acc_m_s2, b.gyr_rad_s)
         assert a.earlier == b.earlier and set(a.earlier) <= {0, 3, 7} & a.updated
         for rows in a.earlier.values():  # 4 samples a tick, less where frames were lost
@@ -146,4 +158,8 @@ def test_process_many_gives_what_process_gives_tick_by_tick(filter_name):
         assert a.quat.keys() == b.quat.keys()
         for sid in a.quat:
             np.testing.assert_array_equal(a.quat[sid], b.quat[sid])
-    assert many.status() == one.status()
+    assert block.status() == one.status()
+    # decoded at once, the stream is accounted as chunk by chunk: framer counters and the sensor table
+    assert run_block.framer.stats.as_dict() == run_one.framer.stats.as_dict()
+    assert run_block.status()["sensors"] == run_one.status()["sensors"]
+    assert run_block.ticks == run_one.ticks

@@ -9,7 +9,6 @@ ranges change rebuilds that sensor's filter (the node restarted with another con
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,8 +16,9 @@ import numpy as np
 
 from bodypad.core.frames import Mount
 from bodypad.core.fusion import DEFAULT_FILTER, SensorFusion, SensorSpec, filter_class
-from bodypad.pipeline import Tick
+from bodypad.pipeline import Tick, TickBlock
 from bodypad.protocol import Hello, Sample
+from bodypad.protocol.columns import group_rows
 from bodypad.protocol.timebase import DeviceClock
 
 Vec3 = tuple[float, float, float]
@@ -122,45 +122,41 @@ class FusionStage:
         return Orientations(tick.t_s, {sid: s.fusion.quat for sid, s in sensors.items()}, frozenset(updated),
                             acc_now, gyr_now, earlier)
 
-    def process_many(self, ticks: Sequence[Tick]) -> list[Orientations | None]:
-        """`process` for consecutive ticks at once (a replay at full speed): the same values in a list, from
-        one `SensorFusion.update_many` call per sensor over all of the ticks' samples.
+    def process_block(self, block: TickBlock) -> list[Orientations | None]:
+        """`process` for the consecutive ticks of a `TickBlock` (a replay at full speed): the same values,
+        one per tick, from one `SensorFusion.update_many` call per sensor over all of the block's samples.
 
-        Ticks in which a HELLO introduces or reconfigures a sensor, or a sample arrives before its
-        sensor's HELLO, are processed one by one."""
+        A block in which a HELLO introduces or reconfigures a sensor, or a sample arrives before its
+        sensor's HELLO, is processed tick by tick."""
         sensors = self._sensors
-        runs: dict[int, list[tuple[int, Sample]]] = {}
-        for j, tick in enumerate(ticks):
-            for packet in tick.packets:
-                if isinstance(packet, Sample):
-                    if packet.sensor_id not in sensors:
-                        return [self.process(t) for t in ticks]
-                    runs.setdefault(packet.sensor_id, []).append((j, packet))
-                elif isinstance(packet, Hello):
-                    known = sensors.get(packet.sensor_id)
-                    if known is None or not _same_config(known.hello, packet):
-                        return [self.process(t) for t in ticks]
-        for tick in ticks:  # same configuration: only the stored HELLO changes
-            for packet in tick.packets:
-                if isinstance(packet, Hello):
-                    sensors[packet.sensor_id].hello = packet
-        n_ticks = len(ticks)
+        columns = block.decoded.samples
+        for _, _, packet in block.decoded.others:
+            if isinstance(packet, Hello):
+                known = sensors.get(packet.sensor_id)
+                if known is None or not _same_config(known.hello, packet):
+                    return [self.process(t) for t in block.ticks()]
+        order, groups = group_rows(columns.sensor_id)
+        if any(sid not in sensors for sid, _, _ in groups):
+            return [self.process(t) for t in block.ticks()]
+        for _, _, packet in block.decoded.others:  # same configuration: only the stored HELLO changes
+            if isinstance(packet, Hello):
+                sensors[packet.sensor_id].hello = packet
+        n_ticks = len(block.t_s)
         quat_at: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         latest: dict[int, tuple[list[tuple[float, float, float]], list[tuple[float, float, float]]]] = {}
         before = {sid: s.fusion.quat for sid, s in sensors.items()}
         first_of: dict[int, tuple[np.ndarray, list[float]]] = {}
-        for sid, run in runs.items():
+        for sid, start, stop in groups:
             sensor = sensors[sid]
-            samples = [p for _, p in run]
-            tick_of = np.fromiter((j for j, _ in run), dtype=np.int64, count=len(run))
-            t_s = sensor.clock.seconds_many(np.array([p.t_device_us for p in samples], dtype=np.int64))
-            acc = np.array([p.acc_raw for p in samples], dtype=np.float64) * sensor.acc_k
-            gyr = np.array([p.gyr_raw for p in samples], dtype=np.float64) * sensor.gyr_k
+            rows = order[start:stop]
+            tick_of = block.sample_tick[rows]
+            t_dev_s = sensor.clock.seconds_many(columns.t_device_us[rows])
+            acc = columns.acc_raw[rows] * sensor.acc_k
+            gyr = columns.gyr_raw[rows] * sensor.gyr_k
             mag = None
             if sensor.fusion.filter.use_mag:
-                mag = np.array([p.mag_raw if p.mag_raw is not None else (np.nan,) * 3 for p in samples],
-                               dtype=np.float64) * sensor.mag_k
-            quats = sensor.fusion.update_many(t_s, acc, gyr, mag)
+                mag = np.where(columns.has_mag[rows][:, None], columns.mag_raw[rows] * sensor.mag_k, np.nan)
+            quats = sensor.fusion.update_many(t_dev_s, acc, gyr, mag)
             # per tick: the last of this sensor's samples up to its end (-1: none yet in this block)
             last = np.searchsorted(tick_of, np.arange(n_ticks), side="right") - 1
             has = np.bincount(tick_of, minlength=n_ticks) > 0
@@ -170,9 +166,9 @@ class FusionStage:
                 acc, gyr = m.apply(acc), m.apply(gyr)
             latest[sid] = ([tuple(v) for v in acc.tolist()], [tuple(v) for v in gyr.tolist()])
             if sid in self.earlier_for:
-                first_of[sid] = (np.searchsorted(tick_of, np.arange(n_ticks), side="left"), t_s.tolist())
+                first_of[sid] = (np.searchsorted(tick_of, np.arange(n_ticks), side="left"), t_dev_s.tolist())
         out: list[Orientations | None] = []
-        for j, tick in enumerate(ticks):
+        for j, t_s in enumerate(block.t_s):
             quat: dict[int, np.ndarray] = {}
             updated: set[int] = set()
             acc_now: dict[int, tuple[float, float, float]] = {}
@@ -197,7 +193,7 @@ class FusionStage:
                         if start < row:
                             earlier[sid] = [(times[row] - times[i], acc_rows[i], gyr_rows[i])
                                             for i in range(start, row)]
-            out.append(Orientations(tick.t_s, quat, frozenset(updated), acc_now, gyr_now, earlier) if updated else None)
+            out.append(Orientations(t_s, quat, frozenset(updated), acc_now, gyr_now, earlier) if updated else None)
         return out
 
     def close(self) -> None:

@@ -311,8 +311,35 @@ class SensorFusion:
             self._still_done(n, s)
             self._blk_n = 0
 
-    def _still_many(self, t_s: list[float], gyr: list[list[float]], acc: list[list[float]]) -> None:
-        """`_still` for consecutive samples (mounted), the block kept in local variables: the same numbers."""
+    def _still_many(self, t_s: NDArray[np.float64], gyr: NDArray[np.float64], acc: NDArray[np.float64]) -> None:
+        """`_still` for consecutive samples (mounted): the same blocks and still periods, walked only where
+        one can end.
+
+        A sample further than twice a threshold from the sample before it (gyroscope or accelerometer)
+        starts a new block whatever came before: a sample that joined a block lies within the threshold
+        of the block's mean, and so does the mean after it, so the next sample within the threshold of
+        that mean is within twice the threshold of it. Between two such breaks a block can only
+        complete when the stretch lasts ``still_min_s``; other stretches are skipped. The first stretch
+        (it continues the block from before) and the last (it leaves the state) are always walked."""
+        n_rows = t_s.shape[0]
+        if n_rows == 0:
+            return
+        dg, da = np.diff(gyr, axis=0), np.diff(acc, axis=0)
+        margin = 4.0 * (1.0 + 1e-9)  # (2·threshold)², kept clear of rounding
+        breaks = (np.einsum("ij,ij->i", dg, dg) > margin * self._gyr_dev2) | \
+            (np.einsum("ij,ij->i", da, da) > margin * self._acc_dev2)
+        starts = [0, *(np.flatnonzero(breaks) + 1).tolist()]
+        stops = [*starts[1:], n_rows]
+        tl = t_s.tolist()
+        last = len(starts) - 1
+        for k, (a, b) in enumerate(zip(starts, stops, strict=True)):
+            if k == 0 or k == last or tl[b - 1] - tl[a] >= self._still_min_s:
+                if k:
+                    self._blk_n = 0  # a break: a new block starts here
+                self._still_run(tl[a:b], gyr[a:b].tolist(), acc[a:b].tolist())
+
+    def _still_run(self, t_s: list[float], gyr: list[list[float]], acc: list[list[float]]) -> None:
+        """`_still` for consecutive samples, the block kept in local variables: the same numbers."""
         gyr_dev2, acc_dev2, still_min_s = self._gyr_dev2, self._acc_dev2, self._still_min_s
         n, t0 = self._blk_n, self._blk_t0
         s0, s1, s2, s3, s4, s5 = self._blk_sum
@@ -452,7 +479,7 @@ class SensorFusion:
             acc, gyr = m.apply(acc), m.apply(gyr)
             if mag is not None:
                 mag = m.apply(mag)
-        self._still_many(t_s.tolist(), gyr.tolist(), acc.tolist())
+        self._still_many(t_s, gyr, acc)
         c["used"] += n
         return self.filter.update_batch(acc, gyr, mag if self._use_mag else None, dts)
 
