@@ -142,10 +142,12 @@ class FusionStage:
             if isinstance(packet, Hello):
                 sensors[packet.sensor_id].hello = packet
         n_ticks = len(block.t_s)
-        quat_at: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        latest: dict[int, tuple[list[tuple[float, float, float]], list[tuple[float, float, float]]]] = {}
+        ticks = np.arange(n_ticks)
         before = {sid: s.fusion.quat for sid, s in sensors.items()}
-        first_of: dict[int, tuple[np.ndarray, list[float]]] = {}
+        # per sensor and tick: its orientation, and (ticks it was updated in) its latest mounted sample
+        quat_by: dict[int, list[np.ndarray]] = {}
+        now_by: dict[int, dict[int, tuple[Vec3, Vec3]]] = {}
+        earlier_by: dict[int, dict[int, list[tuple[float, Vec3, Vec3]]]] = {}
         for sid, start, stop in groups:
             sensor = sensors[sid]
             rows = order[start:stop]
@@ -157,43 +159,34 @@ class FusionStage:
             if sensor.fusion.filter.use_mag:
                 mag = np.where(columns.has_mag[rows][:, None], columns.mag_raw[rows] * sensor.mag_k, np.nan)
             quats = sensor.fusion.update_many(t_dev_s, acc, gyr, mag)
-            # per tick: the last of this sensor's samples up to its end (-1: none yet in this block)
-            last = np.searchsorted(tick_of, np.arange(n_ticks), side="right") - 1
-            has = np.bincount(tick_of, minlength=n_ticks) > 0
-            quat_at[sid] = (quats, last, has)
             m = sensor.fusion.mount
             if m is not None:
                 acc, gyr = m.apply(acc), m.apply(gyr)
-            latest[sid] = ([tuple(v) for v in acc.tolist()], [tuple(v) for v in gyr.tolist()])
+            # per tick: the last of this sensor's samples up to its end (-1: none yet in this block)
+            last = np.searchsorted(tick_of, ticks, side="right") - 1
+            quat_by[sid] = list(np.vstack([before[sid], quats])[last + 1])  # row 0: as before the block
+            updated_in = np.flatnonzero(np.bincount(tick_of, minlength=n_ticks))
+            latest_rows = last[updated_in]
+            now_by[sid] = dict(zip(updated_in.tolist(), zip(map(tuple, acc[latest_rows].tolist()),
+                                                           map(tuple, gyr[latest_rows].tolist()), strict=True),
+                                   strict=True))
             if sid in self.earlier_for:
-                first_of[sid] = (np.searchsorted(tick_of, np.arange(n_ticks), side="left"), t_dev_s.tolist())
+                firsts = np.searchsorted(tick_of, ticks, side="left")
+                times, acc_l, gyr_l = t_dev_s.tolist(), acc.tolist(), gyr.tolist()
+                earlier_by[sid] = {
+                    j: [(times[row] - times[i], tuple(acc_l[i]), tuple(gyr_l[i])) for i in range(int(firsts[j]), row)]
+                    for j, row in zip(updated_in.tolist(), latest_rows.tolist(), strict=True) if firsts[j] < row}
         out: list[Orientations | None] = []
+        quat_cols = [(sid, quat_by.get(sid), before[sid]) for sid in sensors]
         for j, t_s in enumerate(block.t_s):
-            quat: dict[int, np.ndarray] = {}
-            updated: set[int] = set()
-            acc_now: dict[int, tuple[float, float, float]] = {}
-            gyr_now: dict[int, tuple[float, float, float]] = {}
-            earlier: dict[int, list[tuple[float, Vec3, Vec3]]] = {}
-            for sid in sensors:
-                entry = quat_at.get(sid)
-                if entry is None:
-                    quat[sid] = before[sid]
-                    continue
-                quats, last, has = entry
-                row = int(last[j])
-                quat[sid] = quats[row] if row >= 0 else before[sid]
-                if has[j]:
-                    updated.add(sid)
-                    acc_rows, gyr_rows = latest[sid]
-                    acc_now[sid] = acc_rows[row]
-                    gyr_now[sid] = gyr_rows[row]
-                    if sid in first_of:
-                        starts, times = first_of[sid]
-                        start = int(starts[j])
-                        if start < row:
-                            earlier[sid] = [(times[row] - times[i], acc_rows[i], gyr_rows[i])
-                                            for i in range(start, row)]
-            out.append(Orientations(t_s, quat, frozenset(updated), acc_now, gyr_now, earlier) if updated else None)
+            quat = {sid: before_q if q is None else q[j] for sid, q, before_q in quat_cols}
+            now = {sid: rows[j] for sid, rows in now_by.items() if j in rows}
+            if not now:
+                out.append(None)
+                continue
+            earlier = {sid: rows[j] for sid, rows in earlier_by.items() if j in rows}
+            out.append(Orientations(t_s, quat, frozenset(now), {sid: v[0] for sid, v in now.items()},
+                                    {sid: v[1] for sid, v in now.items()}, earlier))
         return out
 
     def close(self) -> None:
