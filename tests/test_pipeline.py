@@ -138,3 +138,36 @@ def test_a_paced_source_that_keeps_up_gets_one_tick_per_chunk():
     pipeline = Pipeline(open_source("sim://still?sensors=1&rate_hz=50"), [CountingStage("a", [])])
     pipeline.run(duration_s=0.5)
     assert pipeline.chunks >= 20 and pipeline.ticks >= 0.8 * pipeline.chunks
+
+
+def test_a_full_speed_replay_sends_what_a_replay_posed_per_chunk_sends(tmp_path):
+    # The fps demo (calibration, walking, firing, sprinting, crouching, a jump) recorded, then replayed
+    # at full speed through the fps profile: in 20 ms ticks (the default) and one tick per chunk.
+    from bodypad.cli import build_stages
+    from bodypad.errors import EndOfStream
+    from bodypad.outputs import create_backend
+    from bodypad.recording import SessionWriter
+
+    path = tmp_path / "fps.bpr"
+    source = open_source("sim://fps-demo?speed=max&duration_s=57")
+    source.open()
+    with SessionWriter(path, {"sensor_names": {str(k): v for k, v in source.sensor_names.items()}}) as writer:
+        try:
+            while True:
+                for chunk in source.read(0.0):
+                    writer.write_chunk(chunk)
+        except EndOfStream:
+            pass
+
+    def presses_and_releases(url):
+        replay, backend = open_source(url), create_backend("record")
+        pipeline = Pipeline(replay, build_stages(replay, "fps", None, backend=backend))
+        summary = pipeline.run()
+        assert summary.reason == "end of stream" and not summary.status["stages"]["output"]["held"]
+        return pipeline.ticks, [call for call in backend.calls if call[0] in ("press", "release")]
+
+    ticks_folded, folded = presses_and_releases(f"replay://{path}?speed=max")
+    ticks_each, each = presses_and_releases(f"replay://{path}?speed=max&tick_ms=0")
+    assert ticks_folded == -(-ticks_each // 4)  # 5 ms chunks, four to a tick
+    assert folded == each and len(each) >= 12
+    assert {target for _, target in each} >= {"w", "shift", "mouse_left", "ctrl", "space"}
