@@ -47,15 +47,13 @@ range of motion (`Pose.rom_flagged`, paper §III-D) also makes its features stal
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
 
-from bodypad.core.feature_catalog import FEATURES
 from bodypad.core.pose import Pose
-from bodypad.core.quat import conjugate, multiply, to_matrix
 from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
 
 SIDES = ("left", "right")
@@ -64,6 +62,60 @@ _J = JOINT_INDEX
 _S = SEGMENT_INDEX
 #: Segments without a sensor of their own that move rigidly with another (skeleton module docstring).
 _RIGID_WITH = {"left_clavicle": "chest", "right_clavicle": "chest"}
+
+#: A 3-vector or a quaternion (w, x, y, z) as plain floats (a list, a tuple or a 1-D array).
+Vector = Sequence[float] | np.ndarray
+
+
+def _fresh_index(segment: str) -> int:
+    """The index in `Pose.segment_fresh` that says whether `segment` was sensed (a clavicle: the chest's)."""
+    return _S[_RIGID_WITH.get(segment, segment)]
+
+
+class _Side(NamedTuple):
+    """What the features of one side read: segment indices (for freshness), joint indices, feature names."""
+
+    clavicle: int
+    upper_arm: int
+    forearm: int
+    thigh: int
+    shin: int
+    shoulder: int
+    elbow: int
+    wrist: int
+    hip: int
+    knee: int
+    ankle: int
+    #: The hand's features in catalogue order: height above head and shoulder, raised, elevation,
+    #: forward reach, swipe velocity, swipe left, swipe right.
+    hand: tuple[str, ...]
+    step: str
+    stance: str
+
+
+def _side(side: str) -> _Side:
+    def seg(name: str) -> int:
+        return _fresh_index(f"{side}_{name}")
+
+    def joint(name: str) -> int:
+        return _J[f"{side}_{name}"]
+
+    h = f"{side}_hand"
+    return _Side(
+        seg("clavicle"), seg("upper_arm"), seg("forearm"), seg("thigh"), seg("shin"),
+        joint("shoulder"), joint("elbow"), joint("wrist"), joint("hip"), joint("knee"), joint("ankle"),
+        tuple(f"{h}.{f}" for f in ("height_above_head_m", "height_above_shoulder_m", "raised", "elevation_deg",
+                                   "forward_reach_m", "swipe_velocity_m_s", "swipe_left", "swipe_right")),
+        f"{side}_leg.step", f"{side}_leg.stance")
+
+
+#: Index lookups done once: compute_features runs every tick.
+_LEFT, _RIGHT = _side("left"), _side("right")
+_CHEST, _HEAD = _fresh_index("chest"), _fresh_index("head")
+_PELVIS = (_fresh_index("left_pelvis"), _fresh_index("right_pelvis"))
+_THIGHS = (_LEFT.thigh, _RIGHT.thigh)
+_J_CHEST, _J_HEAD = _J["chest"], _J["head"]
+_DOWN = (0.0, 0.0, -1.0)
 
 
 class FeatureValue(NamedTuple):
@@ -169,7 +221,7 @@ def wrap_deg(angle_deg: float) -> float:
     return wrapped - 180.0
 
 
-def heading_deg(q: np.ndarray) -> float:
+def heading_deg(q: Vector) -> float:
     """Heading about world z of a segment-to-world quaternion (w, x, y, z), degrees, left (CCW) +.
 
     From the decomposition ``q = q_heading ⊗ q_tilt`` with ``q_tilt`` about a horizontal axis:
@@ -178,11 +230,32 @@ def heading_deg(q: np.ndarray) -> float:
     return wrap_deg(math.degrees(2.0 * math.atan2(float(q[3]), float(q[0]))))
 
 
-def lean_deg(q_chest: np.ndarray) -> tuple[float, float, float]:
+# The geometry below works on plain floats: for one 3-vector or quaternion per call, math on floats
+# is several times faster than numpy's per-call overhead, and gives the same IEEE results.
+def _matrix(q: Vector) -> tuple[tuple[float, float, float], ...]:
+    """Rotation matrix rows of one quaternion (w, x, y, z): `bodypad.core.quat.to_matrix`, on plain floats."""
+    w, x, y, z = q
+    n2 = w * w + x * x + y * y + z * z
+    s = 2.0 / n2 if n2 > 0.0 else float("nan")
+    return ((1 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)),
+            (s * (x * y + w * z), 1 - s * (x * x + z * z), s * (y * z - w * x)),
+            (s * (x * z - w * y), s * (y * z + w * x), 1 - s * (x * x + y * y)))
+
+
+def _relative(q_a: Vector, q_b: Vector) -> tuple[float, float, float, float]:
+    """``q_a* ⊗ q_b`` (`bodypad.core.quat.multiply` of `conjugate`), on plain floats: `q_b` seen from `q_a`."""
+    w1, x1, y1, z1 = q_a
+    x1, y1, z1 = -x1, -y1, -z1
+    w2, x2, y2, z2 = q_b
+    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
+
+
+def lean_deg(q_chest: Vector) -> tuple[float, float, float]:
     """``(roll, pitch, heading)`` of the chest, degrees: roll right +, pitch forward +, heading left +."""
     h = heading_deg(q_chest)
-    m = to_matrix(q_chest)
-    up = m[:, 2]
+    m = _matrix(q_chest)
+    up = (m[0][2], m[1][2], m[2][2])
     hr = math.radians(h)
     f = (math.cos(hr), math.sin(hr))
     left = (-math.sin(hr), math.cos(hr))
@@ -191,22 +264,33 @@ def lean_deg(q_chest: np.ndarray) -> tuple[float, float, float]:
     return math.degrees(math.atan2(-u_l, up[2])), math.degrees(math.atan2(u_f, up[2])), h
 
 
-def zyx_deg(q: np.ndarray) -> tuple[float, float, float]:
+def zyx_deg(q: Vector) -> tuple[float, float, float]:
     """Intrinsic z-y-x angles ``(yaw, pitch, roll)`` in degrees of ``R = Rz(yaw)·Ry(p)·Rx(roll)``,
     with pitch reported positive looking down: the rotation about +y that takes forward (x) down."""
-    m = to_matrix(q)
-    yaw = math.atan2(m[1, 0], m[0, 0])
-    pitch = math.asin(max(-1.0, min(1.0, -m[2, 0])))
-    roll = math.atan2(m[2, 1], m[2, 2])
+    m = _matrix(q)
+    yaw = math.atan2(m[1][0], m[0][0])
+    pitch = math.asin(max(-1.0, min(1.0, -m[2][0])))
+    roll = math.atan2(m[2][1], m[2][2])
     return math.degrees(yaw), math.degrees(pitch), math.degrees(roll)
 
 
-def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+def _diff(a: Vector, b: Vector) -> tuple[float, float, float]:
+    """``a - b`` of two 3-vectors."""
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _norm(a: Vector) -> float:
+    """Euclidean length of a 3-vector."""
+    return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+
+
+def _angle_deg(a: Vector, b: Vector) -> float:
     """Angle between two vectors, degrees, in [0, 180] (0 for a zero vector)."""
-    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    na, nb = _norm(a), _norm(b)
     if na < 1e-9 or nb < 1e-9:
         return 0.0
-    return math.degrees(math.acos(max(-1.0, min(1.0, float(np.dot(a, b)) / (na * nb)))))
+    dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    return math.degrees(math.acos(max(-1.0, min(1.0, dot / (na * nb)))))
 
 
 def _circular_mean_deg(angles: Iterable[float]) -> float:
@@ -220,108 +304,106 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
     """Every catalogue feature for `pose`, and the state for the next tick (module docstring)."""
     state = state if state is not None else FeatureState()
     p = params if params is not None else FeatureParams()
-    sensed = np.asarray(pose.segment_fresh, dtype=bool).copy()
+    sensed = np.asarray(pose.segment_fresh, dtype=bool)
     if p.rom_flag_stale:
-        sensed &= ~np.asarray(pose.rom_flagged, dtype=bool)
-
-    def fresh(*segments: str) -> bool:
-        return all(bool(sensed[_S[_RIGID_WITH.get(s, s)]]) for s in segments)
-
-    quat = np.asarray(pose.segment_quat, dtype=np.float64)
-    joint = np.asarray(pose.joint_m, dtype=np.float64)
-    out: dict[str, FeatureValue] = {}
+        sensed = sensed & ~np.asarray(pose.rom_flagged, dtype=bool)
+    # Plain Python values, converted once: the geometry below works on one vector at a time.
+    ok: list[bool] = sensed.tolist()
+    quat: list[list[float]] = np.asarray(pose.segment_quat, dtype=np.float64).tolist()
+    joint: list[list[float]] = np.asarray(pose.joint_m, dtype=np.float64).tolist()
     n = state.neutral
 
     # torso ---------------------------------------------------------------------------------
-    chest_ok = fresh("chest")
-    roll, pitch, chest_heading = lean_deg(quat[_S["chest"]])
-    out["torso.lean_roll_deg"] = FeatureValue(roll - n.lean_roll_deg, chest_ok)
-    out["torso.lean_pitch_deg"] = FeatureValue(pitch - n.lean_pitch_deg, chest_ok)
-    if fresh("left_pelvis") or fresh("right_pelvis"):
-        pelvis_from = [s for s in ("left_pelvis", "right_pelvis") if fresh(s)]
-    else:
-        pelvis_from = [s for s in ("left_thigh", "right_thigh") if fresh(s)]
+    chest_ok = ok[_CHEST]
+    roll, pitch, chest_heading = lean_deg(quat[_CHEST])
+    # the pelvis heading from the sensed pelvis segments, else from the sensed thighs
+    pelvis_from = [i for i in _PELVIS if ok[i]] or [i for i in _THIGHS if ok[i]]
+    twist_ok = chest_ok and bool(pelvis_from)
     if not pelvis_from:  # nothing sensed: use what the pose has, marked stale
-        pelvis_from = ["left_pelvis", "right_pelvis"]
-    pelvis_heading = _circular_mean_deg(heading_deg(quat[_S[s]]) for s in pelvis_from)
+        pelvis_from = list(_PELVIS)
+    pelvis_heading = _circular_mean_deg([heading_deg(quat[i]) for i in pelvis_from])
     twist = wrap_deg(chest_heading - pelvis_heading)
-    twist_ok = chest_ok and all(fresh(s) for s in pelvis_from)
-    out["torso.twist_deg"] = FeatureValue(wrap_deg(twist - n.twist_deg), twist_ok)
-    rate = np.asarray(pose.segment_rate_rad_s, dtype=np.float64)[_S["chest"]]
-    out["torso.turn_rate_deg_s"] = FeatureValue(math.degrees(float(rate[2])), chest_ok)
+    rate_z = float(np.asarray(pose.segment_rate_rad_s, dtype=np.float64)[_CHEST, 2])
 
     # head ----------------------------------------------------------------------------------
-    head_ok = fresh("head", "chest")
-    yaw, hpitch, hroll = zyx_deg(multiply(conjugate(quat[_S["chest"]]), quat[_S["head"]]))
-    out["head.yaw_deg"] = FeatureValue(wrap_deg(yaw - n.head_yaw_deg), head_ok)
-    out["head.pitch_deg"] = FeatureValue(hpitch - n.head_pitch_deg, head_ok)
-    out["head.roll_deg"] = FeatureValue(wrap_deg(hroll - n.head_roll_deg), head_ok)
+    head_ok = ok[_HEAD] and chest_ok
+    yaw, hpitch, hroll = zyx_deg(_relative(quat[_CHEST], quat[_HEAD]))
+
+    out: dict[str, FeatureValue] = {  # filled in catalogue order
+        "torso.lean_roll_deg": FeatureValue(roll - n.lean_roll_deg, chest_ok),
+        "torso.lean_pitch_deg": FeatureValue(pitch - n.lean_pitch_deg, chest_ok),
+        "torso.twist_deg": FeatureValue(wrap_deg(twist - n.twist_deg), twist_ok),
+        "torso.turn_rate_deg_s": FeatureValue(math.degrees(rate_z), chest_ok),
+        "head.yaw_deg": FeatureValue(wrap_deg(yaw - n.head_yaw_deg), head_ok),
+        "head.pitch_deg": FeatureValue(hpitch - n.head_pitch_deg, head_ok),
+        "head.roll_deg": FeatureValue(wrap_deg(hroll - n.head_roll_deg), head_ok),
+    }
 
     # hands ---------------------------------------------------------------------------------
     hr = math.radians(chest_heading)
-    forward = np.array([math.cos(hr), math.sin(hr), 0.0])
-    right_axis = np.array([math.sin(hr), -math.cos(hr), 0.0])
+    cos_h, sin_h = math.cos(hr), math.sin(hr)  # forward (cos h, sin h, 0), the user's right (sin h, -cos h, 0)
     dt = None if state.t_s is None else pose.t_s - state.t_s
-    hands: dict[str, HandState] = {}
-    for side in SIDES:
-        arm_ok = fresh("chest", f"{side}_clavicle", f"{side}_upper_arm", f"{side}_forearm")
-        wrist = joint[_J[f"{side}_wrist"]]
-        shoulder = joint[_J[f"{side}_shoulder"]]
-        elbow = joint[_J[f"{side}_elbow"]]
-        h = f"{side}_hand"
-        above_head = float(wrist[2] - joint[_J["head"], 2])
-        above_ok = arm_ok and fresh("head")
-        out[f"{h}.height_above_head_m"] = FeatureValue(above_head, above_ok)
-        out[f"{h}.height_above_shoulder_m"] = FeatureValue(float(wrist[2] - shoulder[2]), arm_ok)
-        prev = getattr(state, side)
+    head_z = joint[_J_HEAD][2]
+    chest_x, chest_y, _ = joint[_J_CHEST]
+    hands: list[HandState] = []
+    for s, prev in ((_LEFT, state.left), (_RIGHT, state.right)):
+        arm_ok = chest_ok and ok[s.clavicle] and ok[s.upper_arm] and ok[s.forearm]
+        wrist, shoulder = joint[s.wrist], joint[s.shoulder]
+        above_head = wrist[2] - head_z
+        above_ok = arm_ok and ok[_HEAD]
         raised = above_head >= (p.raised_release_m if prev.raised else p.raised_above_head_m)
-        out[f"{h}.raised"] = FeatureValue(raised, above_ok)
-        out[f"{h}.elevation_deg"] = FeatureValue(_angle_deg(elbow - shoulder, np.array([0.0, 0.0, -1.0])), arm_ok)
-        out[f"{h}.forward_reach_m"] = FeatureValue(float(np.dot(wrist - shoulder, forward)), arm_ok)  # m
-        lateral = float(np.dot(wrist - joint[_J["chest"]], right_axis))
-        height = float(wrist[2] - shoulder[2])
-        reach = float(np.dot(wrist - shoulder, forward))
-        hand, count_left, count_right = _swipe(prev, lateral, height, reach, arm_ok, pose.t_s, dt, p)
-        hands[side] = replace(hand, raised=raised if above_ok else prev.raised)
-        out[f"{h}.swipe_velocity_m_s"] = FeatureValue(hand.velocity_m_s, arm_ok)
-        out[f"{h}.swipe_left"] = FeatureValue(count_left, arm_ok)
-        out[f"{h}.swipe_right"] = FeatureValue(count_right, arm_ok)
-    both_arms = all(fresh("chest", f"{s}_upper_arm", f"{s}_forearm") for s in SIDES)
-    distance = float(np.linalg.norm(joint[_J["left_wrist"]] - joint[_J["right_wrist"]]))
+        height = wrist[2] - shoulder[2]
+        reach = (wrist[0] - shoulder[0]) * cos_h + (wrist[1] - shoulder[1]) * sin_h  # along forward, m
+        lateral = (wrist[0] - chest_x) * sin_h - (wrist[1] - chest_y) * cos_h  # from the chest, along right, m
+        hand, count_left, count_right = _swipe(prev, lateral, height, reach, arm_ok, pose.t_s, dt, p,
+                                               raised if above_ok else prev.raised)
+        hands.append(hand)
+        out.update(zip(s.hand, (
+            FeatureValue(above_head, above_ok),
+            FeatureValue(height, arm_ok),
+            FeatureValue(raised, above_ok),
+            FeatureValue(_angle_deg(_diff(joint[s.elbow], shoulder), _DOWN), arm_ok),
+            FeatureValue(reach, arm_ok),
+            FeatureValue(hand.velocity_m_s, arm_ok),
+            FeatureValue(count_left, arm_ok),
+            FeatureValue(count_right, arm_ok),
+        ), strict=True))
+    both_arms = (chest_ok and ok[_LEFT.upper_arm] and ok[_LEFT.forearm]
+                 and ok[_RIGHT.upper_arm] and ok[_RIGHT.forearm])
+    distance = _norm(_diff(joint[_LEFT.wrist], joint[_RIGHT.wrist]))
     out["hands.distance_m"] = FeatureValue(distance, both_arms)
 
     # legs and gait -------------------------------------------------------------------------
     gait = pose.gait
-    legs_ok = fresh("left_thigh", "left_shin", "right_thigh", "right_shin")
+    legs_ok = ok[_LEFT.thigh] and ok[_LEFT.shin] and ok[_RIGHT.thigh] and ok[_RIGHT.shin]
     # Steps from foot or trunk sensors (`GaitState.source`) are as good as those sensors' data.
     by_sensors = gait is not None and gait.source != "legs"
-    for side in SIDES:
-        leg = None if gait is None else getattr(gait, side)
-        leg_ok = leg is not None and (gait.sensors_fresh if by_sensors else fresh(f"{side}_thigh", f"{side}_shin"))
-        out[f"{side}_leg.step"] = FeatureValue(len(leg.heel_strikes_s) if leg is not None else 0, leg_ok)
-        out[f"{side}_leg.stance"] = FeatureValue(leg is not None and leg.phase == "stance", leg_ok)
+    for s, leg in ((_LEFT, None if gait is None else gait.left), (_RIGHT, None if gait is None else gait.right)):
+        leg_ok = leg is not None and (gait.sensors_fresh if by_sensors else ok[s.thigh] and ok[s.shin])
+        out[s.step] = FeatureValue(len(leg.heel_strikes_s) if leg is not None else 0, leg_ok)
+        out[s.stance] = FeatureValue(leg is not None and leg.phase == "stance", leg_ok)
     gait_ok = gait is not None and (gait.sensors_fresh if by_sensors else legs_ok)
     out["gait.walking"] = FeatureValue(bool(gait.walking) if gait is not None else False, gait_ok)
     cadence = float(gait.cadence_steps_min) if gait is not None else 0.0
     out["gait.cadence_steps_min"] = FeatureValue(cadence if math.isfinite(cadence) else 0.0, gait_ok)
+    knees = [_angle_deg(_diff(joint[s.knee], joint[s.hip]), _diff(joint[s.ankle], joint[s.knee]))
+             for s in (_LEFT, _RIGHT)]
+    out["body.crouch_deg"] = FeatureValue(min(knees), legs_ok)
     airborne = gait is not None and gait.left.phase == "swing" and gait.right.phase == "swing"
     out["body.airborne"] = FeatureValue(airborne, gait_ok)
-    knees = [_angle_deg(joint[_J[f"{s}_knee"]] - joint[_J[f"{s}_hip"]],
-                        joint[_J[f"{s}_ankle"]] - joint[_J[f"{s}_knee"]]) for s in SIDES]
-    out["body.crouch_deg"] = FeatureValue(min(knees), legs_ok)
 
     absolute = NeutralPosture(roll, pitch, twist, yaw, hpitch, hroll)
-    new_state = FeatureState(t_s=pose.t_s, neutral=n, last_absolute=absolute,
-                             left=hands["left"], right=hands["right"])
-    return {name: out[name] for name in FEATURES}, new_state  # catalogue order
+    new_state = FeatureState(t_s=pose.t_s, neutral=n, last_absolute=absolute, left=hands[0], right=hands[1])
+    return out, new_state
 
 
 def _swipe(prev: HandState, lateral_m: float, height_m: float, reach_m: float, ok: bool, t_s: float,
-           dt: float | None, p: FeatureParams) -> tuple[HandState, int, int]:
-    """One tick of a hand's swipe tracking: the new state and the (left, right) event counts."""
+           dt: float | None, p: FeatureParams, raised: bool) -> tuple[HandState, int, int]:
+    """One tick of a hand's swipe tracking: the new state (holding `raised`, the raised hysteresis to
+    carry on) and the (left, right) event counts."""
     if not ok or prev.lateral_m is None or dt is None or not 0.0 < dt <= p.max_gap_s:
         return HandState(lateral_m=lateral_m if ok else None, height_m=height_m, last_swipe_dir=prev.last_swipe_dir,
-                         last_swipe_t_s=prev.last_swipe_t_s, raised=prev.raised), 0, 0
+                         last_swipe_t_s=prev.last_swipe_t_s, raised=raised), 0, 0
     raw = (lateral_m - prev.lateral_m) / dt
     velocity = prev.velocity_m_s + dt / (p.swipe_smoothing_s + dt) * (raw - prev.velocity_m_s)
     speed = abs(velocity)
@@ -350,4 +432,4 @@ def _swipe(prev: HandState, lateral_m: float, height_m: float, reach_m: float, o
                 else:
                     left = 1
     return HandState(lateral_m, velocity, stroke_dir, start, start_z, height_m, peak, fired, is_return,
-                     last_dir, last_t, prev.raised), left, right
+                     last_dir, last_t, raised), left, right

@@ -8,7 +8,7 @@ short-circuit), so a latch inside ``and``/``or``/``not`` always follows its feat
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from bodypad.rules.model import AllOf, AnyOf, Condition, FeatureTest, Not
@@ -36,6 +36,16 @@ class _Leaf:
         return on
 
 
+def _both(first: Callable[[Mapping[str, Any]], bool],
+          second: Callable[[Mapping[str, Any]], bool]) -> Callable[[Mapping[str, Any]], bool]:
+    return lambda values: first(values) & second(values)
+
+
+def _either(first: Callable[[Mapping[str, Any]], bool],
+            second: Callable[[Mapping[str, Any]], bool]) -> Callable[[Mapping[str, Any]], bool]:
+    return lambda values: first(values) | second(values)
+
+
 class CompiledCondition:
     """A condition ready to run: ``evaluate(values) -> bool``; `reset()` clears every latch.
 
@@ -46,28 +56,30 @@ class CompiledCondition:
     def __init__(self, condition: Condition) -> None:
         self.condition = condition
         self._leaves: list[_Leaf] = []
-        self._root = self._build(condition)
+        #: ``evaluate(values) -> bool``: the whole tree as one function.
+        self.evaluate: Callable[[Mapping[str, Any]], bool] = self._build(condition)
 
-    def _build(self, c: Condition) -> Any:
+    def _build(self, c: Condition) -> Callable[[Mapping[str, Any]], bool]:
+        """The tree as nested functions, built once (walking the tree each tick costs more)."""
         if isinstance(c, FeatureTest):
             leaf = _Leaf(c)
             self._leaves.append(leaf)
-            return leaf
+            if c.kind != "number":  # no latch: true when the value is
+                feature = c.feature
+                return lambda values: bool(values[feature])
+            return leaf.evaluate
         if isinstance(c, Not):
-            return ("not", self._build(c.item))
-        return ("and" if isinstance(c, AllOf) else "or", [self._build(item) for item in c.items])
-
-    def evaluate(self, values: Mapping[str, Any]) -> bool:
-        return self._eval(self._root, values)
-
-    def _eval(self, node: Any, values: Mapping[str, Any]) -> bool:
-        if isinstance(node, _Leaf):
-            return node.evaluate(values)
-        op, arg = node
-        if op == "not":
-            return not self._eval(arg, values)
-        results = [self._eval(child, values) for child in arg]
-        return all(results) if op == "and" else any(results)
+            item = self._build(c.item)
+            return lambda values: not item(values)
+        items = [self._build(item) for item in c.items]
+        if not items:
+            return (lambda values: True) if isinstance(c, AllOf) else (lambda values: False)
+        # Folded pairwise with & and | on the items' bools: unlike `and`/`or`, both sides always run (no
+        # short-circuit), so every latch follows its feature; cheaper per tick than all()/any() of a list.
+        node = items[0]
+        for item in items[1:]:
+            node = _both(node, item) if isinstance(c, AllOf) else _either(node, item)
+        return node
 
     def reset(self) -> None:
         for leaf in self._leaves:

@@ -25,39 +25,31 @@ Hotkeys (`Engine.hotkeys`, key name -> action) are listened for by the runner, w
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Container, Iterable, Iterator, Mapping
 from typing import Any
 
 from bodypad.core.feature_catalog import FEATURES
 from bodypad.events import InputEvent, MouseMove, Neutral, Press, Release, SetAxis, SetHat, Tap, with_output
 from bodypad.rules import targets as T
 from bodypad.rules.frame import FeatureFrame, read_feature
-from bodypad.rules.handlers import Cooldown, Handler, compile_rule
+from bodypad.rules.handlers import Cooldown, Handler, compile_rule, read_values
 from bodypad.rules.model import Control, DigitalRule, Output, Profile, Rule
 
 _RELATIVE = frozenset(name for name, spec in FEATURES.items() if spec.relative)
 
 
-class _Recentered(Mapping[str, Any]):
-    """A read-only view of a frame with recenter offsets subtracted from relative number features."""
-
-    def __init__(self, frame: FeatureFrame, offsets: Mapping[str, float]) -> None:
-        self._frame = frame
-        self._offsets = offsets
-
-    def __getitem__(self, name: str) -> Any:
-        entry = self._frame[name]
-        offset = self._offsets.get(name)
-        if offset is None:
-            return entry
-        value, usable = read_feature(self._frame, name, "number")
-        return (value - offset, True) if usable else entry
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._frame)
-
-    def __len__(self) -> int:
-        return len(self._frame)
+def _recentered(frame: FeatureFrame, offsets: Mapping[str, float], read: Container[str]) -> FeatureFrame:
+    """The frame with recenter offsets subtracted from the relative number features that are usable
+    (the others, stale or missing, as they are), of those the rules `read` (the only ones they see);
+    the frame itself when there is nothing to subtract."""
+    shifted: dict[str, tuple[float, bool]] = {}
+    for name, offset in offsets.items():
+        if name not in read:
+            continue
+        value, usable = read_feature(frame, name, "number")
+        if usable:
+            shifted[name] = (value - offset, True)
+    return {**frame, **shifted} if shifted else frame
 
 
 class Engine:
@@ -73,6 +65,11 @@ class Engine:
             compile_rule(rule, groups.setdefault(rule.cooldown_group, Cooldown())
                          if isinstance(rule, DigitalRule) and rule.cooldown_group else None)
             for rule in profile.rules]
+        # Every feature the rules read, once: one read per tick serves them all (unless a feature is read
+        # as two kinds, which only an unvalidated profile can do: then each rule reads its own).
+        self._reads = tuple(dict.fromkeys(read for handler in self.handlers for read in handler.reads))
+        self._read_names = frozenset(name for name, _ in self._reads)
+        self._shared_reads = len(self._read_names) == len(self._reads)
         self.layer = profile.layers[0]
         self.paused = False
         self.offsets: dict[str, float] = dict(offsets or {})
@@ -89,17 +86,30 @@ class Engine:
         """Run every enabled rule on this tick's features; the events to send, stamped `t_s`."""
         self.t_s = t_s
         self._frame = features
-        view: FeatureFrame = _Recentered(features, self.offsets) if self.offsets else features
+        view = _recentered(features, self.offsets, self._read_names) if self.offsets else features
+        shared, paused = self._shared_reads, self.paused  # no rule changes them (commands run after the rules)
+        values, stale = read_values(view, self._reads) if shared else ({}, ())
         events: list[InputEvent] = []
         commands: list[Control] = []
         for handler in self.handlers:
-            if not self._enabled(handler):
+            # every rule is enabled when not paused and in every layer: ask only otherwise
+            if (paused or handler.rule.layers is not None) and not self._enabled(handler):
                 continue
-            events += self._arbitrate(handler.name, handler.update(view, t_s))
-            commands += handler.take_commands()
+            if not shared:
+                produced = handler.update(view, t_s)
+            elif stale:  # the rule's own stale features, in its order (all of them when everything is stale)
+                own = handler.features if len(stale) == len(self._reads) else tuple(
+                    name for name in handler.features if name in stale)
+                produced = handler.step(values, own, t_s)
+            else:
+                produced = handler.step(values, (), t_s)
+            if produced:
+                events += self._arbitrate(handler.name, produced)
+            if handler.controls:
+                commands += handler.take_commands()
         for command in commands:
             events += self.command(command, t_s)
-        return _merge_mouse(events, t_s)
+        return _merge_mouse(events, t_s) if len(events) > 1 else events
 
     # ------------------------------------------------------------------ control
     def command(self, control: Control, t_s: float | None = None) -> list[InputEvent]:

@@ -53,11 +53,14 @@ def read_feature(frame: FeatureFrame, name: str, kind: str) -> tuple[float | boo
         return 0.0, False
     if not fresh:
         return 0.0, False
-    if isinstance(value, bool):
+    cls = type(value)  # exact type tests first: this runs for every feature a rule reads, every tick
+    if cls is float and kind == NUMBER:  # the usual case, as the general path below gives it
+        return (value, True) if math.isfinite(value) else (0.0, False)
+    if cls is bool:
         if kind == NUMBER:
             return 0.0, False
         return (value, True) if kind == BOOL else (int(value), True)
-    if not isinstance(value, int | float):
+    if cls is not float and not isinstance(value, (int, float)):
         try:  # numpy scalars and other real numbers
             value = float(value)
         except (TypeError, ValueError):

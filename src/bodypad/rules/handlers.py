@@ -2,8 +2,10 @@
 
 Every handler has ``update(features, t_s) -> events``, ``reset(t_s, reason) -> events`` (release
 everything it holds and disarm) and ``state() -> dict`` (plain values for the viewer and the status
-line). Times are seconds on the source clock; events are `bodypad.events` values stamped with the
-tick's `t_s`. A handler never reads a clock.
+line). ``update`` reads the handler's features (`reads`, with `read_values`) and runs ``step(values,
+stale, t_s)``; the engine reads the features of all its rules once per tick and calls ``step``. Times
+are seconds on the source clock; events are `bodypad.events` values stamped with the tick's `t_s`. A
+handler never reads a clock.
 
 Digital rules (`DigitalHandler`), per tick:
 
@@ -49,17 +51,26 @@ MAX_DT_S = 0.1
 AXIS_EPS = 1e-4
 
 
-def _read(frame: FeatureFrame, names: tuple[str, ...]) -> tuple[dict[str, Any], tuple[str, ...]]:
+def _kinds(names: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
+    """``(name, kind)`` of each feature, looked up once when a rule is compiled."""
+    return tuple((name, FEATURES[name].kind if name in FEATURES else gesture_feature_kind(name))  # learned gestures
+                 for name in names)
+
+
+def read_values(frame: FeatureFrame, reads: tuple[tuple[str, str], ...]) -> tuple[dict[str, Any], tuple[str, ...]]:
+    """The usable features of `reads` (``(name, kind)`` pairs) by name, read by kind (`read_feature`),
+    and the names of the unusable ones, in `reads` order."""
     values: dict[str, Any] = {}
-    stale: list[str] = []
-    for name in names:
-        kind = FEATURES[name].kind if name in FEATURES else gesture_feature_kind(name)  # learned gestures
+    stale: list[str] | None = None  # a list only when something is stale (rarely)
+    for name, kind in reads:
         value, ok = read_feature(frame, name, kind)
         if ok:
             values[name] = value
+        elif stale is None:
+            stale = [name]
         else:
             stale.append(name)
-    return values, tuple(stale)
+    return values, () if stale is None else tuple(stale)
 
 
 def _round(value: float | None, digits: int = 4) -> float | None:
@@ -87,7 +98,11 @@ class DigitalHandler:
         self.rule = rule
         self.name = rule.name
         self.features = rule.features
+        #: ``(name, kind)`` of each feature the rule reads, in `features` order.
+        self.reads = _kinds(self.features)
         self.condition = CompiledCondition(rule.when)
+        #: Whether the action is an engine control (layer, pause, recenter): only those queue commands.
+        self.controls = isinstance(rule.action, Control)
         self.fired = 0
         self.last_fired_s: float | None = None
         self.cooldown = cooldown if cooldown is not None else Cooldown()
@@ -107,15 +122,23 @@ class DigitalHandler:
         self.condition_value = False
         self.stale: tuple[str, ...] = ()
         self.condition.reset()
+        #: Nothing changed since this reset: another reset would release nothing and clear nothing.
+        self._cleared = True
 
     # ------------------------------------------------------------------ ticks
     def update(self, features: FeatureFrame, t_s: float) -> list[InputEvent]:
+        values, stale = read_values(features, self.reads)
+        return self.step(values, stale, t_s)
+
+    def step(self, values: dict[str, Any], stale: tuple[str, ...], t_s: float) -> list[InputEvent]:
+        """One tick on features already read (`read_values`): `values` holds at least the rule's usable
+        features, `stale` names the rule's unusable ones (in `features` order)."""
         self.t_s = t_s
-        values, stale = _read(features, self.features)
         if stale:
-            released = self.reset(t_s, f"rule {self.name!r}: stale {', '.join(stale)}")
+            released = [] if self._cleared else self.reset(t_s, f"rule {self.name!r}: stale {', '.join(stale)}")
             self.stale = stale
             return released
+        self._cleared = False
         self.stale = ()
         c = self.condition.evaluate(values)
         self.condition_value = c
@@ -161,6 +184,8 @@ class DigitalHandler:
 
     def take_commands(self) -> list[Control]:
         """Control actions fired since the last call (for the engine to apply)."""
+        if not self._commands:
+            return []
         commands, self._commands = self._commands, []
         return commands
 
@@ -242,11 +267,15 @@ class _AnalogHandler:
     """Shared part of the analog handlers: read, curve, rate limit, staleness."""
 
     kind = "analog"
+    #: Analog rules queue no control commands (`take_commands` is always empty).
+    controls = False
 
     def __init__(self, rule: AnalogRule) -> None:
         self.rule = rule
         self.name = rule.name
         self.features = rule.features
+        #: ``(name, kind)`` of the feature the rule reads.
+        self.reads = ((rule.feature, "number"),)
         self.limiter = RateLimiter(rule.rate_limit) if rule.rate_limit is not None else None
         self.t_s: float | None = None
         self._clear()
@@ -259,14 +288,23 @@ class _AnalogHandler:
         self.stale: tuple[str, ...] = ()
         if self.limiter is not None:
             self.limiter.reset()
+        #: Nothing changed since this reset (the subclasses' parts are cleared right after): another
+        #: reset would release nothing and clear nothing.
+        self._cleared = True
 
     def update(self, features: FeatureFrame, t_s: float) -> list[InputEvent]:
+        values, stale = read_values(features, self.reads)
+        return self.step(values, stale, t_s)
+
+    def step(self, values: dict[str, Any], stale: tuple[str, ...], t_s: float) -> list[InputEvent]:
+        """One tick on the feature already read (`DigitalHandler.step`)."""
         self.t_s = t_s
-        value, ok = read_feature(features, self.rule.feature, "number")
-        if not ok:
-            events = self.reset(t_s, f"rule {self.name!r}: stale {self.rule.feature}")
-            self.stale = (self.rule.feature,)
+        if stale:
+            events = [] if self._cleared else self.reset(t_s, f"rule {self.name!r}: stale {self.rule.feature}")
+            self.stale = stale
             return events
+        value = values[self.rule.feature]
+        self._cleared = False
         self.stale = ()
         if not self.armed:
             self.armed = True
@@ -274,12 +312,17 @@ class _AnalogHandler:
             if self.limiter is not None:
                 self.limiter.reset(0.0)
         assert self.last_t_s is not None
-        dt = min(max(t_s - self.last_t_s, 0.0), MAX_DT_S)
+        dt = t_s - self.last_t_s  # limited to [0, MAX_DT_S]
+        if dt < 0.0:
+            dt = 0.0
+        elif dt > MAX_DT_S:
+            dt = MAX_DT_S
         self.last_t_s = t_s
-        y = self.rule.curve(float(value))
+        x: float = value  # a float: read as a number
+        y = self.rule.curve(x)
         if self.limiter is not None:
             y = self.limiter(y, dt)
-        self.input = float(value)
+        self.input = x
         self.output = y
         return self._emit(y, dt, t_s)
 

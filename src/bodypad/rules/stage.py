@@ -61,15 +61,10 @@ class RulesStage:
             t_s, features = value.t_s, value.features
         self.t_s = t_s
         events: list[InputEvent] = []
-        while True:
-            try:
-                key = self._hotkeys.get_nowait()
-            except queue.Empty:
-                break
-            events += self.engine.hotkey(key, t_s)
-        if self.live is not None:
-            return events + self.live.update(features, t_s)
-        return events + self._engine.update(features, t_s)
+        while not self._hotkeys.empty():  # this thread is the only reader: not empty means get_nowait has one
+            events += self.engine.hotkey(self._hotkeys.get_nowait(), t_s)
+        updated = self.live.update(features, t_s) if self.live is not None else self._engine.update(features, t_s)
+        return events + updated if events else updated
 
     def take_requests(self) -> tuple[str, ...]:
         """``("recenter",)`` once after the engine ran a recenter action (a reload starts a new count)."""

@@ -146,7 +146,8 @@ class LiveEngine:
         if due:
             self._next_check_s = t_s + self.check_every_s
             events += self.poll(t_s)
-        return events + self.engine.update(features, t_s)
+        updated = self.engine.update(features, t_s)
+        return events + updated if events else updated
 
     def close(self, t_s: float | None = None) -> list[InputEvent]:
         """Release everything (the last events to send)."""
