@@ -39,8 +39,8 @@ Array = NDArray[np.float64]
 
 __all__ = [
     "HEADING_CUES", "CalibrationParams", "SensorCalibration", "Calibration", "CalibrationProcedure",
-    "yaw_quat", "heading_rad", "quat_product_matrix", "mean_quat", "heading_from_cue", "heading_from_rotvec",
-    "mount_problem",
+    "yaw_quat", "heading_rad", "heading_of", "quat_product_matrix", "mean_quat", "heading_from_cue",
+    "heading_from_rotvec", "mount_problem",
     "calibrate_offline",
 ]
 
@@ -60,6 +60,8 @@ HEADING_CUES: dict[str, tuple[str, tuple[float, float, float]]] = {
     "right_foot": ("peak", (0.0, 1.0, 0.0)),
 }
 PEAK_FRACTION = 0.6
+#: ``math.degrees(x)`` and ``np.degrees(x)`` are ``x * _RAD_TO_DEG``.
+_RAD_TO_DEG = 180.0 / math.pi
 #: How often (source seconds) the motion phase re-evaluates whether every heading is resolved.
 CUE_CHECK_S = 0.25
 LEAN_MIN_DEG = 3.0
@@ -84,18 +86,22 @@ def heading_rad(q: ArrayLike) -> Array:
     """
     a = np.asarray(q, dtype=np.float64)
     if a.shape == (4,):  # one quaternion: plain floats are several times faster than array ops
-        w, x, y, z = (float(c) for c in a)
-        fx, fy, fz = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)
-        if abs(fz) > 0.9:
-            s = -1.0 if fz > 0 else 1.0
-            fx, fy = s * 2.0 * (x * z + w * y), s * 2.0 * (y * z - w * x)
-        return np.float64(math.atan2(fy, fx))  # type: ignore[return-value]
+        return np.float64(heading_of(*a.tolist()))  # type: ignore[return-value]
     qw, qx, qy, qz = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     fwd_x, fwd_y, fwd_z = 1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + qw * qz), 2.0 * (qx * qz - qw * qy)
     up_x, up_y = 2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx)
     steep = np.abs(fwd_z) > 0.9
     sgn = -np.sign(fwd_z)
     return np.arctan2(np.where(steep, sgn * up_y, fwd_y), np.where(steep, sgn * up_x, fwd_x))
+
+
+def heading_of(w: float, x: float, y: float, z: float) -> float:
+    """`heading_rad` of one unit quaternion ``(w, x, y, z)`` given as plain floats."""
+    fx, fy, fz = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)
+    if abs(fz) > 0.9:
+        s = -1.0 if fz > 0 else 1.0
+        fx, fy = s * 2.0 * (x * z + w * y), s * 2.0 * (y * z - w * x)
+    return math.atan2(fy, fx)
 
 
 def quat_product_matrix(left: ArrayLike, right: ArrayLike) -> Array:
@@ -150,24 +156,77 @@ def heading_from_rotvec(h: ArrayLike, statistic: str, body_axis: ArrayLike) -> t
 
 
 class _Rows:
-    """An append-only (N, width) float array with amortised O(1) appends (capacity doubles)."""
+    """An append-only (N, width) float array with amortised O(1) appends (capacity doubles). Appended
+    rows wait in a list and are copied into the array in one go when it is read."""
 
     def __init__(self, width: int, capacity: int = 256) -> None:
         self._data = np.empty((capacity, width))
         self._n = 0
+        self._pending: list[ArrayLike] = []
 
     def append(self, row: ArrayLike) -> None:
-        if self._n == len(self._data):
-            self._data = np.concatenate([self._data, np.empty_like(self._data)])
-        self._data[self._n] = row
-        self._n += 1
+        self._pending.append(row)
 
     def __len__(self) -> int:
-        return self._n
+        return self._n + len(self._pending)
 
     def view(self) -> Array:
         """The rows so far (a view: do not keep it across appends)."""
+        rows = self._pending
+        if rows:
+            n = self._n + len(rows)
+            while n > len(self._data):
+                self._data = np.concatenate([self._data, np.empty_like(self._data)])
+            self._data[self._n:n] = rows
+            self._n = n
+            self._pending = []
         return self._data[: self._n]
+
+
+def _angle_deg(a: list[float], b: list[float]) -> float:
+    """`bodypad.core.quat.angle_between` of two quaternions given as floats, in degrees: the angle of
+    ``a ⊗ b*``, ``2·atan2(|v|, |w|)`` (the same operations as the array functions)."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2  # a ⊗ b* with the conjugate's signs folded in
+    x = x1 * w2 - w1 * x2 - y1 * z2 + z1 * y2
+    y = x1 * z2 - w1 * y2 + y1 * w2 - z1 * x2
+    z = -w1 * z2 - x1 * y2 + y1 * x2 + z1 * w2
+    return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w)) * _RAD_TO_DEG
+
+
+def _rotvec_of_relative(a: list[float], b: list[float]) -> tuple[float, float, float]:
+    """`bodypad.core.quat.to_rotvec` of ``a ⊗ b*`` for two quaternions given as floats (rad)."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
+    x = x1 * w2 - w1 * x2 - y1 * z2 + z1 * y2
+    y = x1 * z2 - w1 * y2 + y1 * w2 - z1 * x2
+    z = -w1 * z2 - x1 * y2 + y1 * x2 + z1 * w2
+    if w < 0.0:  # canonical: w >= 0
+        w, x, y, z = -w, -x, -y, -z
+    w = -1.0 if w < -1.0 else 1.0 if w > 1.0 else w
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-8:
+        k = 2.0 / w if w != 0.0 else math.copysign(math.inf, w)
+    else:
+        k = 2.0 * math.atan2(s, w) / s
+    return k * x, k * y, k * z
+
+
+def _max_or_nan(values: list[float]) -> tuple[int, float]:
+    """Index and value of the largest of `values` (the first on a tie), or of the first NaN (`np.argmax`)."""
+    if not values:
+        raise ValueError("attempt to get argmax of an empty sequence")
+    best, k = values[0], 0
+    if best != best:
+        return 0, best
+    for i, v in enumerate(values):
+        if v != v:
+            return i, v
+        if v > best:
+            best, k = v, i
+    return k, best
 
 
 @dataclass(frozen=True)
@@ -269,7 +328,8 @@ class CalibrationProcedure:
         self._moved = False
         self._still_since: float | None = None
         self._last: dict[int, Array] = {}
-        self._anchor: dict[int, Array] = {}
+        self._n_pose_list: dict[int, list[float]] = {}  # `_n_pose` as floats
+        self._anchor: dict[int, list[float]] = {}
         self._cue_checked_s = -np.inf
         self._unresolved_cache: list[int] = list(self.segments)
 
@@ -304,15 +364,14 @@ class CalibrationProcedure:
         buf = self._hold
         buf.t.append(t_s)
         for sid, q in quats.items():
-            buf.q.setdefault(sid, []).append(q)
+            buf.q.setdefault(sid, []).append(q.tolist())
         # restart the window when anything has turned too far from the window's first sample
         sids = list(buf.q)
-        dev = np.degrees(Q.angle_between(np.array([buf.q[s][-1] for s in sids]), np.array([buf.q[s][0] for s in sids])))
-        k = int(np.argmax(dev))
-        worst, worst_sid = float(dev[k]), sids[k]
+        k, worst = _max_or_nan([_angle_deg(buf.q[s][-1], buf.q[s][0]) for s in sids])
+        worst_sid = sids[k]
         if worst > p.still_deg:
             self.message = f"hold still: {self.segments[worst_sid].replace('_', ' ')} moved {worst:.0f}°"
-            self._hold = _Buf([t_s], {sid: [q] for sid, q in quats.items()})
+            self._hold = _Buf([t_s], {sid: [q.tolist()] for sid, q in quats.items()})
             return
         if buf.t[-1] - buf.t[0] >= p.hold_s:
             for sid, qs in buf.q.items():
@@ -321,7 +380,8 @@ class CalibrationProcedure:
                 self._still_deg[sid] = float(np.degrees(Q.angle_between(arr, self._n_pose[sid]).max()))
             self._n_time = t_s
             self.state = "move"
-            self._anchor = dict(self._n_pose)
+            self._n_pose_list = {sid: q.tolist() for sid, q in self._n_pose.items()}
+            self._anchor = dict(self._n_pose_list)
             self.message = ("N-pose captured; now raise both arms sideways to a T-pose and lower them, "
                             "then walk 4-6 steps forward (or bend forward and squat), then stand still")
         else:
@@ -329,23 +389,28 @@ class CalibrationProcedure:
 
     def _feed_motion(self, t_s: float, quats: dict[int, Array]) -> None:
         p = self.params
-        sids = [sid for sid in quats if sid in self._n_pose]
+        n_pose = self._n_pose_list
+        sids = [sid for sid in quats if sid in n_pose]
         if not sids:
             return
-        q = np.array([quats[sid] for sid in sids])
-        rel = Q.multiply(q, Q.conjugate(np.array([self._n_pose[sid] for sid in sids])))
-        rv = Q.to_rotvec(rel)
-        for k, sid in enumerate(sids):
-            rows = self._motion.get(sid)
+        # per sensor, in plain floats: the rotation vector since the N-pose, its angle, the turn since the anchor
+        motion, anchor = self._motion, self._anchor
+        current, turned, moved = [], [], []
+        for sid in sids:
+            q = quats[sid].tolist()
+            rx, ry, rz = _rotvec_of_relative(q, n_pose[sid])
+            rows = motion.get(sid)
             if rows is None:
-                rows = self._motion[sid] = _Rows(2)
-            rows.append(rv[k, :2])
-        if float(np.degrees(np.linalg.norm(rv, axis=1).max())) > p.moved_deg:
+                rows = motion[sid] = _Rows(2)
+            rows.append((rx, ry))
+            moved.append(math.sqrt(rx * rx + ry * ry + rz * rz))
+            turned.append(_angle_deg(q, anchor.get(sid, q)))
+            current.append(q)
+        if _max_or_nan(moved)[1] * _RAD_TO_DEG > p.moved_deg:
             self._moved = True
-        anchor = np.array([self._anchor.get(sid, quats[sid]) for sid in sids])
-        moving = bool(np.degrees(Q.angle_between(q, anchor).max()) > p.still_deg)
+        moving = bool(_max_or_nan(turned)[1] > p.still_deg)
         if moving:
-            self._anchor = {sid: quats[sid] for sid in sids}
+            self._anchor = dict(zip(sids, current, strict=True))
             self._still_since = None
         elif self._still_since is None:
             self._still_since = t_s

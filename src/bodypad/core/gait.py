@@ -38,6 +38,8 @@ from bodypad.core.pose import GaitState, LegGait
 __all__ = ["GaitParams", "GaitDetector", "SIDES"]
 
 SIDES = ("left", "right")
+#: A leg's state without heel strikes this tick, per phase (values: the same for every tick).
+_NO_STRIKES = {"stance": LegGait("stance"), "swing": LegGait("swing")}
 
 
 @dataclass(frozen=True)
@@ -126,16 +128,18 @@ class GaitDetector:
         p = self.params
         low = min(ankle_z_m["left"], ankle_z_m["right"])
         strikes: dict[str, list[float]] = {"left": [], "right": []}
+        phase, since = self.phase, self._since
         for side in SIDES:
             lift = ankle_z_m[side] - low
-            held = t_s - self._since[side] >= p.min_phase_s
+            held = t_s - since[side] >= p.min_phase_s
             rising = self._lift_rate(side, t_s, lift) >= p.early_rate_m_s
-            if self.phase[side] == "stance" and held and (lift > p.swing_on_m or (lift > p.early_swing_m and rising)):
-                self.phase[side] = "swing"
-                self._since[side] = t_s
-            elif self.phase[side] == "swing" and lift < p.swing_off_m and held:
-                self.phase[side] = "stance"
-                self._since[side] = t_s
+            now = phase[side]
+            if now == "stance" and held and (lift > p.swing_on_m or (lift > p.early_swing_m and rising)):
+                phase[side] = "swing"
+                since[side] = t_s
+            elif now == "swing" and lift < p.swing_off_m and held:
+                phase[side] = "stance"
+                since[side] = t_s
                 strikes[side].append(t_s)
                 self._on_strike(t_s, side)
         return strikes
@@ -173,15 +177,18 @@ class GaitDetector:
                 self.walking = self.tentative = False
         elif self.walking:
             interval = self.step_interval_s() or p.max_step_s
-            stop_s = float(np.clip(p.stop_fraction * interval, p.min_stop_s, p.max_stop_s))
+            stop_s = float(min(max(p.stop_fraction * interval, p.min_stop_s), p.max_stop_s))
             last = self.last_strike_s
             if (both_down and self._both_down_since is not None and t_s - self._both_down_since >= stop_s) or \
                     (last is not None and t_s - last > p.max_step_s):
                 self.walking = False
         interval = self.step_interval_s()
         cadence = 60.0 / interval if (self.walking and interval) else 0.0
-        return GaitState(LegGait(left, tuple(strikes["left"])), LegGait(right, tuple(strikes["right"])),
-                         self.support, self.walking, cadence)
+        left_strikes, right_strikes = strikes["left"], strikes["right"]
+        left_gait = LegGait(left, tuple(left_strikes)) if left_strikes or left not in _NO_STRIKES else _NO_STRIKES[left]
+        right_gait = LegGait(right, tuple(right_strikes)) if right_strikes or right not in _NO_STRIKES else \
+            _NO_STRIKES[right]
+        return GaitState(left_gait, right_gait, self.support, self.walking, cadence)
 
     def _on_strike(self, t_s: float, side: str) -> None:
         p = self.params

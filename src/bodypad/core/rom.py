@@ -58,7 +58,8 @@ from bodypad.core.skeleton import SEGMENT_INDEX
 Array = NDArray[np.float64]
 
 __all__ = ["JointLimit", "ROM_JOINTS", "DEFAULT_LIMITS", "RomResult", "RomTable", "compile_limits",
-           "joint_angles_deg", "twist_angles_deg", "apply_rom", "TWIST_MAX_ELEVATION_DEG", "SHOULDER_TWIST_AAOS_DEG"]
+           "joint_angles_deg", "twist_angles_deg", "apply_rom", "frame_in_range", "TWIST_MAX_ELEVATION_DEG",
+           "SHOULDER_TWIST_AAOS_DEG"]
 
 #: The twist of a joint is limited only while its child is within this angle of its rest direction.
 TWIST_MAX_ELEVATION_DEG = 150.0
@@ -170,7 +171,8 @@ class RomTable:
     twist_lo: Array               # (Jt,)
     twist_hi: Array
     carried: tuple[tuple[int, ...], ...]  # per joint: child and the segments below it
-    #: per joint, plain floats for `_frame_in_range`: (parent slot, child, d0_z, side, kind, limits, twist)
+    #: per joint, plain floats for `frame_in_range` (`_scalar_joint`): (parent slot, child, d0_z, side,
+    #: is a cone, limits, for a cone the cosine of an elevation inside every plane's limit, twist range or None)
     scalar: tuple[tuple[Any, ...], ...] = ()
 
 
@@ -207,15 +209,30 @@ def compile_limits(limits: dict[str, JointLimit | None] | None = None) -> RomTab
         twist_lo=np.array([chosen[k].twist_deg[0] for k in twist]),  # type: ignore[index]
         twist_hi=np.array([chosen[k].twist_deg[1] for k in twist]),  # type: ignore[index]
         carried=tuple((SEGMENT_INDEX[j.child], *(SEGMENT_INDEX[n] for n in _BELOW.get(j.child, ()))) for j in joints),
-        scalar=tuple(
-            (_PELVIS_SLOT if j.parent == "pelvis" else SEGMENT_INDEX[j.parent], SEGMENT_INDEX[j.child],
-             float(_rest_dir(j)[2]), j.side, li.kind,
-             (li.extension_deg, li.adduction_deg, float(li.flexion_deg), li.abduction_deg,  # type: ignore[arg-type]
-              li.extension_deg) if li.kind == "cone" else
-             (j.hinge_sign, li.flexion_deg[0], li.flexion_deg[1], li.lateral_deg),  # type: ignore[index]
-             li.twist_deg)
-            for j, li in zip(joints, chosen, strict=True)),
+        scalar=tuple(_scalar_joint(j, li) for j, li in zip(joints, chosen, strict=True)),
     )
+
+
+#: Margin (deg) below a cone's smallest limit within which `frame_in_range` skips the plane.
+_CONE_ACCEPT_MARGIN_DEG = 1e-3
+
+
+def _scalar_joint(j: RomJoint, li: JointLimit) -> tuple[Any, ...]:
+    """One joint's entry of `RomTable.scalar`, with the bounds of `apply_rom`'s comparisons
+    (``limit ± _EPS_DEG``) precomputed: cone limits as (value, slope to the next plane) per plane
+    interval and the cosine of an elevation below every plane's limit; hinge (sign, min, max, lateral)."""
+    parent = _PELVIS_SLOT if j.parent == "pelvis" else SEGMENT_INDEX[j.parent]
+    twist = None if li.twist_deg is None else (li.twist_deg[0] - _EPS_DEG, li.twist_deg[1] + _EPS_DEG)
+    if li.kind == "cone":
+        ys = (li.extension_deg, li.adduction_deg, float(li.flexion_deg),  # type: ignore[arg-type]
+              li.abduction_deg, li.extension_deg)
+        smallest = min(ys) - _CONE_ACCEPT_MARGIN_DEG
+        accept = math.cos(math.radians(smallest)) if smallest > _CONE_ACCEPT_MARGIN_DEG else 2.0
+        lim: tuple[Any, ...] = tuple((ys[k], ys[k + 1] - ys[k]) for k in range(4))
+        return parent, SEGMENT_INDEX[j.child], float(_rest_dir(j)[2]), j.side, True, lim, accept, twist
+    lo, hi = li.flexion_deg  # type: ignore[misc]
+    lim = (j.hinge_sign, lo - _EPS_DEG, hi + _EPS_DEG, li.lateral_deg + _EPS_DEG)
+    return parent, SEGMENT_INDEX[j.child], float(_rest_dir(j)[2]), j.side, False, lim, 2.0, twist
 
 
 _DEFAULT_TABLE = compile_limits()
@@ -302,14 +319,21 @@ class RomResult:
 
 
 _MIN_TWIST_COS = math.cos(math.radians(TWIST_MAX_ELEVATION_DEG))
+#: ``math.degrees(x)`` is ``x * _RAD_TO_DEG``.
+_RAD_TO_DEG = 180.0 / math.pi
+_TWO_PI = 2.0 * math.pi
 
 
-def _frame_in_range(quats: list[list[float]], table: RomTable) -> bool:
+def frame_in_range(quats: list[Any], table: RomTable) -> bool:
     """True when every joint of one frame is inside its limits: the checks of `apply_rom` in plain
     floats (a few times faster than array operations on ten joints). `quats` the 14 segments and
-    the pelvis (slot 14) as lists. Any doubt goes to `apply_rom`'s array path, which decides."""
-    deg = math.degrees
-    for parent, child, d0z, side, kind, lim, twist in table.scalar:
+    the pelvis (slot 14), each a sequence of 4 floats. Any doubt goes to `apply_rom`'s array path,
+    which decides. A cone joint whose elevation is below its smallest limit (less a margin) is inside
+    whatever its plane, which is then not computed."""
+    acos, atan2, asin, pi = math.acos, math.atan2, math.asin, math.pi
+    r2d = _RAD_TO_DEG
+    eps = _EPS_DEG
+    for parent, child, d0z, side, cone, lim, accept, twist in table.scalar:
         pw, px, py, pz = quats[parent]
         cw, cx, cy, cz = quats[child]
         # rel = parent* ⊗ child
@@ -318,24 +342,30 @@ def _frame_in_range(quats: list[list[float]], table: RomTable) -> bool:
         y = pw * cy + px * cz - py * cw - pz * cx
         z = pw * cz - px * cy + py * cx - pz * cw
         # d = rel ⊗ (0, 0, d0z) ⊗ rel*: the third column of rel's rotation matrix, times d0z
-        dx, dy, dz = 2.0 * (x * z + w * y) * d0z, 2.0 * (y * z - w * x) * d0z, (1.0 - 2.0 * (x * x + y * y)) * d0z
+        dz = (1.0 - 2.0 * (x * x + y * y)) * d0z
         cos_elev = dz * d0z
-        if kind == "cone":
-            elev = deg(math.acos(min(max(cos_elev, -1.0), 1.0)))
-            pos = (deg(math.atan2(side * dy, dx)) + 180.0) / 90.0
-            k = min(max(math.floor(pos), 0), 3)
-            if elev > lim[k] + (pos - k) * (lim[k + 1] - lim[k]) + _EPS_DEG:
-                return False
+        if cone:
+            if not cos_elev >= accept:
+                dx, dy = 2.0 * (x * z + w * y) * d0z, 2.0 * (y * z - w * x) * d0z
+                elev = acos(-1.0 if cos_elev < -1.0 else 1.0 if cos_elev > 1.0 else cos_elev) * r2d
+                pos = (atan2(side * dy, dx) * r2d + 180.0) / 90.0
+                k = int(pos)  # floor: pos >= 0 up to rounding (-tiny truncates to 0 as the clip would)
+                if k > 3:
+                    k = 3
+                y0, slope = lim[k]
+                if elev > y0 + (pos - k) * slope + eps:
+                    return False
         else:
             sign, lo, hi, lat_max = lim
-            flex = deg(math.atan2(sign * dx, -dz))
-            lat = deg(math.asin(min(max(dy, -1.0), 1.0)))
-            if not (lo - _EPS_DEG <= flex <= hi + _EPS_DEG and abs(lat) <= lat_max + _EPS_DEG):
+            dx, dy = 2.0 * (x * z + w * y) * d0z, 2.0 * (y * z - w * x) * d0z
+            flex = atan2(sign * dx, -dz) * r2d
+            lat = asin(-1.0 if dy < -1.0 else 1.0 if dy > 1.0 else dy) * r2d
+            if not (lo <= flex <= hi and abs(lat) <= lat_max):
                 return False
         if twist is not None and cos_elev >= _MIN_TWIST_COS:
-            t = 2.0 * math.atan2(z * d0z, w)
-            tw = deg((t + math.pi) % (2.0 * math.pi) - math.pi) * side
-            if not (twist[0] - _EPS_DEG <= tw <= twist[1] + _EPS_DEG):
+            t = 2.0 * atan2(z * d0z, w)
+            tw = ((t + pi) % _TWO_PI - pi) * r2d * side
+            if not (twist[0] <= tw <= twist[1]):
                 return False
     return True
 
@@ -354,7 +384,7 @@ def apply_rom(segment_quat: ArrayLike, limits: dict[str, JointLimit | None] | Ro
     table = limits if isinstance(limits, RomTable) else (_DEFAULT_TABLE if limits is None else compile_limits(limits))
     quats = np.array(segment_quat, dtype=np.float64)
     pelvis = _pelvis(quats, pelvis_quat)
-    if quats.ndim == 2 and _frame_in_range([*quats.tolist(), pelvis.tolist()], table):  # the usual tick
+    if quats.ndim == 2 and frame_in_range([*quats.tolist(), pelvis.tolist()], table):  # the usual tick
         return RomResult(quats, np.zeros(len(quats), dtype=bool), dict.fromkeys(table.names, np.False_))
     lead = quats.shape[:-2]
     n = len(table.joints)

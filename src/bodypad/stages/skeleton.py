@@ -28,27 +28,34 @@ reaches it as the pipeline request ``"recenter"`` (`handle_request`; `bodypad.pi
 
 from __future__ import annotations
 
-from dataclasses import replace
+import math
+from itertools import chain
 from typing import Any
 
 import numpy as np
 
 from bodypad.body_config import DEFAULT_BODY, BodyConfig
-from bodypad.core import quat as Q
 from bodypad.core.calibration import (
     Calibration,
     CalibrationParams,
     CalibrationProcedure,
-    heading_rad,
+    heading_of,
     mount_problem,
     yaw_quat,
 )
 from bodypad.core.gait import GaitDetector, GaitParams
 from bodypad.core.jump import JumpParams, JumpTracker
-from bodypad.core.kinematics import joints_from_offsets, leg_chain, rotate
-from bodypad.core.pose import LegGait, Pose
-from bodypad.core.rom import apply_rom, compile_limits
-from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX, SEGMENT_NAMES
+from bodypad.core.kinematics import leg_chain
+from bodypad.core.pose import GaitState, LegGait, Pose
+from bodypad.core.rom import apply_rom, compile_limits, frame_in_range
+from bodypad.core.skeleton import (
+    JOINT_INDEX,
+    JOINTS,
+    SEGMENT_CHILD_JOINT,
+    SEGMENT_INDEX,
+    SEGMENT_NAMES,
+    SEGMENT_PARENT_JOINT,
+)
 from bodypad.core.steps import StepSource
 
 #: Time constant (s) with which a planted ankle's height eases to the standing ankle height.
@@ -56,17 +63,83 @@ FLOOR_EASE_S = 0.5
 #: A segment out of its range of motion this long (s) in a row is reported.
 IMPLAUSIBLE_RUN_S = 1.0
 _N = len(SEGMENT_NAMES)
-_IDENTITY_SEGMENTS = np.tile([1.0, 0.0, 0.0, 0.0], (_N, 1))
-_LEG_ROWS = {side: [SEGMENT_INDEX[n] for n in leg_chain(side)] for side in ("left", "right")}
+_IDENTITY = (1.0, 0.0, 0.0, 0.0)
+#: Per leg, the rows of its shin, thigh and pelvis segments (ankle to pelvis joint).
+_LEG_ROWS = {side: tuple(SEGMENT_INDEX[n] for n in leg_chain(side)) for side in ("left", "right")}
+_ANKLE = {side: JOINT_INDEX[f"{side}_ankle"] for side in ("left", "right")}
+_CHEST = SEGMENT_INDEX["chest"]
+#: Segments parents first, as (segment, parent joint, child joint): eq. (8) joint by joint.
+_TREE = tuple(zip(range(_N), SEGMENT_PARENT_JOINT.tolist(), SEGMENT_CHILD_JOINT.tolist(), strict=True))
+_N_JOINTS = len(JOINTS)
+
+# The per-tick path works on plain floats, quaternions as 4-sequences (w, x, y, z): on 14 segments
+# that is several times faster than numpy calls, each with its fixed overhead. The formulas are those of
+# `bodypad.core.quat.multiply` and `bodypad.core.kinematics.rotate`, operation for operation.
 
 
-def _rotvec(q: np.ndarray) -> np.ndarray:
-    """`bodypad.core.quat.to_rotvec` for (14, 4) unit quaternions with fewer array operations (per tick):
-    ``θ = 2·atan2(|v|, |w|)`` along ``sign(w)·v``, ``2·v`` for tiny rotations."""
-    v = q[:, 1:]
-    s = np.sqrt(np.einsum("ij,ij->i", v, v))
-    k = np.where(s > 1e-8, 2.0 * np.arctan2(s, np.abs(q[:, 0])) / np.maximum(s, 1e-300), 2.0)
-    return (np.where(q[:, 0] < 0.0, -k, k))[:, None] * v
+def _qmul(a: Any, b: Any) -> tuple[float, float, float, float]:
+    """``a ⊗ b`` (`bodypad.core.quat.multiply`)."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
+
+
+def _yaw(yaw_rad: float) -> tuple[float, float, float, float]:
+    """`bodypad.core.calibration.yaw_quat` of one angle."""
+    return (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
+
+
+def _offsets(quats: list[Any], rest: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
+    """Rotated segment vectors ``Q_S ⊗ V_S ⊗ Q_S⁻¹`` (eq. 6), `bodypad.core.kinematics.rotate` per segment."""
+    out: list[tuple[float, float, float]] = []
+    append = out.append
+    for (w, x, y, z), (vx, vy, vz) in zip(quats, rest, strict=True):
+        tx = 2.0 * (y * vz - z * vy)
+        ty = 2.0 * (z * vx - x * vz)
+        tz = 2.0 * (x * vy - y * vx)
+        append((vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx)))
+    return out
+
+
+def _joints_rel(offsets: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
+    """Every joint relative to the pelvis joint (eq. 8, `bodypad.core.kinematics.joints_from_offsets`):
+    each segment's vector added to its parent joint, from the root outwards."""
+    joints: list[Any] = [(0.0, 0.0, 0.0)] * _N_JOINTS
+    for s, parent, child in _TREE:
+        px, py, pz = joints[parent]
+        ox, oy, oz = offsets[s]
+        joints[child] = (px + ox, py + oy, pz + oz)
+    return joints
+
+
+def _rates(quats: list[Any], prev: list[Any], dt: float, order: tuple[tuple[int, int], ...]) -> np.ndarray:
+    """(14, 3) angular velocities, rad/s: the rotation vector of ``q ⊗ q_prev*`` over `dt`
+    (`bodypad.core.quat.to_rotvec`: ``θ = 2·atan2(|v|, |w|)`` along ``sign(w)·v``, ``2·v`` for tiny rotations).
+
+    `order` (row, earlier row or -1): every row once; a row holding the same quaternions as the earlier
+    row, now and before (an unsensed segment following another), takes its rate."""
+    sqrt, atan2 = math.sqrt, math.atan2
+    out: list[Any] = [None] * _N
+    for i, j in order:
+        a = quats[i]
+        b = prev[i]
+        if j >= 0 and a is quats[j] and b is prev[j]:
+            out[i] = out[j]
+            continue
+        w1, x1, y1, z1 = a
+        w2, x2, y2, z2 = b
+        # q ⊗ q_prev* with the conjugate's signs folded in (the same operations as `quat.multiply`)
+        w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
+        x = x1 * w2 - w1 * x2 - y1 * z2 + z1 * y2
+        y = x1 * z2 - w1 * y2 + y1 * w2 - z1 * x2
+        z = -w1 * z2 - x1 * y2 + y1 * x2 + z1 * w2
+        s = sqrt(x * x + z * z + y * y)  # |v|, summed in the order numpy's einsum("ij,ij->i") sums it
+        k = 2.0 * atan2(s, abs(w)) / s if s > 1e-8 else 2.0
+        if w < 0.0:
+            k = -k
+        out[i] = ((k * x) / dt, (k * y) / dt, (k * z) / dt)
+    return np.fromiter(chain.from_iterable(out), np.float64, 3 * _N).reshape(_N, 3)
 
 
 class SkeletonStage:
@@ -85,15 +158,27 @@ class SkeletonStage:
         self.body = body
         self.skeleton = body.skeleton()
         self.rest = self.skeleton.rest_vectors_m
+        self._rest = [tuple(v) for v in self.rest.tolist()]
+        self._floor_m = self.skeleton.lengths_m["ankle_height_m"]
         self.stale_after_s = stale_after_s
         self.rom_clamp = rom_clamp
         self.calibration_params = calibration_params
         self.gait = GaitDetector(gait_params)
         self._rom_table = compile_limits(body.rom)
+        self._no_flags = dict.fromkeys(self._rom_table.names, np.False_)
         # unsensed segments in follow order: (row, row followed | -1 pelvis | -2 rest)
         self._follow = [(SEGMENT_INDEX[name], -1 if f == "pelvis" else -2 if f == "rest" else SEGMENT_INDEX[f])
                         for name, f in body.follow_order()]
+        # rates: the sensed rows, then the unsensed ones in follow order, each after the row it may equal
+        followers = {i for i, _ in self._follow}
+        order = [(i, -1) for i in range(_N) if i not in followers]
+        first: dict[int, int] = {}  # the first row following the pelvis (-1) or the rest pose (-2)
+        for i, f in self._follow:
+            order.append((i, f if f >= 0 else first.get(f, -1)))
+            first.setdefault(f, i)
+        self._rate_order = tuple(order)
         self._apply_key: tuple[Calibration, float] | None = None
+        self._g: tuple[float, tuple[float, ...]] | None = None
         self.jump = JumpTracker(jump_params)
         sites = {b.segment: b.sensor_id for b in body.sensors}
         self._trunk_sensor = sites.get("pelvis", sites.get("chest"))
@@ -107,6 +192,7 @@ class SkeletonStage:
         self._recenter_pending = False
         self._last_seen: dict[int, float] = {}
         self._prev: tuple[float, np.ndarray] | None = None
+        self._prev_quats: list[Any] = []
         self._flag_since: dict[str, float] = {}
         self.rom_warnings: dict[str, str] = {}
         self.mount_warnings: dict[int, str] = {}
@@ -167,10 +253,10 @@ class SkeletonStage:
             self.recenter()
 
     def _reset_root(self) -> None:
-        self._pelvis_m = np.array([0.0, 0.0, self.skeleton.pelvis_height_m])
-        self._plant: tuple[str, np.ndarray] | None = None
+        self._pelvis_m = [0.0, 0.0, float(self.skeleton.pelvis_height_m)]
+        self._plant: tuple[str, list[float]] | None = None
         self._prev = None
-        self._takeoff_m: np.ndarray | None = None
+        self._takeoff_m: list[float] | None = None
         self._landed = False
         self.jump.reset()
 
@@ -181,46 +267,71 @@ class SkeletonStage:
         quats: dict[int, np.ndarray] = value.quat
         if not quats:
             return None
+        last_seen = self._last_seen
         for sid in value.updated:
-            self._last_seen[sid] = t
+            last_seen[sid] = t
         if self._procedure is not None:
             self._run_procedure(t, quats)
-        seg_q, fresh, pelvis_q = self._segments(t, quats)
+        seg, fresh, pelvis_q = self._segments(t, quats)
         if self._recenter_pending:
             self._recenter_pending = False
-            self._recenter_yaw -= float(heading_rad(pelvis_q))
-            g = yaw_quat(-float(heading_rad(pelvis_q)))
-            seg_q = Q.multiply(g, seg_q)
-            pelvis_q = Q.multiply(g, pelvis_q)
+            heading = heading_of(*pelvis_q)
+            self._recenter_yaw -= heading
+            g = _yaw(-heading)
+            seg = [_qmul(g, q) for q in seg]
+            pelvis_q = _qmul(g, pelvis_q)
             self._reset_root()
-        rom = apply_rom(seg_q, self._rom_table, pelvis_q, clamp=self.rom_clamp)
-        shown = rom.segment_quat
-        any_flagged = bool(rom.segment_flagged.any())
-        self._watch_rom(t, rom.joint_flagged, any_flagged)
-        offsets = rotate(shown, self.rest)
+        if frame_in_range([*seg, pelvis_q], self._rom_table):  # the usual tick: `apply_rom` would pass it through
+            shown_quats = seg
+            shown = np.fromiter(chain.from_iterable(seg), np.float64, 4 * _N).reshape(_N, 4)
+            flagged = np.zeros(_N, dtype=bool)
+            joint_flagged = self._no_flags
+            any_flagged = False
+        else:
+            rom = apply_rom(np.array(seg, dtype=np.float64), self._rom_table, np.array(pelvis_q, dtype=np.float64),
+                            clamp=self.rom_clamp)
+            shown = rom.segment_quat
+            shown_quats = shown.tolist()
+            flagged = rom.segment_flagged
+            joint_flagged = rom.joint_flagged
+            any_flagged = bool(flagged.any())
+        self._watch_rom(t, joint_flagged, any_flagged)
+        offsets = _offsets(shown_quats, self._rest)
         gait = None
         if self.steps is not None:
-            gait = self.gait.update_detected(t, *self.steps.update(t, value, self._cal))
-            gait = replace(gait, source=self.steps.kind, sensors_fresh=all(
-                t - self._last_seen.get(sid, -np.inf) <= self.stale_after_s for sid in self.steps.sensor_ids.values()))
+            phase, strikes = self.steps.update(t, value, self._cal)
+            g0 = self.gait.update_detected(t, phase, strikes)
+            stale = self.stale_after_s
+            gait = GaitState(g0.left, g0.right, g0.support, g0.walking, g0.cadence_steps_min, self.steps.kind,
+                             all(t - last_seen.get(sid, -math.inf) <= stale for sid in self.steps.sensor_ids.values()))
         elif self._legs_sensed:
             gait = self.gait.update(t, self._ankle_heights(offsets))
+        body = _joints_rel(offsets)  # every joint relative to the pelvis joint, eq. (8)
         if self._flight(t, value) == "airborne" and self._takeoff_m is not None:
-            joints = self._fly(t, offsets)
+            root = self._fly(t)
             if gait is not None:  # both feet off the ground
-                gait = replace(gait, left=LegGait("swing", gait.left.heel_strikes_s),
-                               right=LegGait("swing", gait.right.heel_strikes_s))
+                gait = GaitState(LegGait("swing", gait.left.heel_strikes_s),
+                                 LegGait("swing", gait.right.heel_strikes_s), gait.support, gait.walking,
+                                 gait.cadence_steps_min, gait.source, gait.sensors_fresh)
         else:
-            joints = self._place(t, offsets, gait.support if gait is not None else "left",
-                                 gait is None or getattr(gait, gait.support).phase == "stance")
-        rate = np.zeros((_N, 3))
-        if self._prev is not None and t > self._prev[0]:
-            rate = _rotvec(Q.multiply(shown, Q.conjugate(self._prev[1]))) / (t - self._prev[0])
+            root = self._place(t, body, gait.support if gait is not None else "left",
+                               gait is None or getattr(gait, gait.support).phase == "stance")
+        rx, ry, rz = root
+        flat: list[float] = []
+        for bx, by, bz in body:
+            flat += (rx + bx, ry + by, rz + bz)
+        joints = np.array(flat).reshape(_N_JOINTS, 3)
+        prev = self._prev
+        if prev is not None and t > prev[0]:
+            rate = _rates(shown_quats, self._prev_quats, t - prev[0], self._rate_order)
+        else:
+            rate = np.zeros((_N, 3))
         self._prev = (t, shown)
+        self._prev_quats = shown_quats
         self.frames += 1
         if any_flagged:
             self.rom_frames += 1
-        return Pose(t, joints, shown, fresh, rate, gait, rom.segment_flagged, self._cal is not None)
+        return Pose(t, joints, shown, np.array(fresh, dtype=bool), rate, gait, flagged, self._cal is not None)
 
     def _run_procedure(self, t: float, quats: dict[int, np.ndarray]) -> None:
         proc = self._procedure
@@ -261,10 +372,14 @@ class SkeletonStage:
             self._apply_key = (cal, self._recenter_yaw)
         return self._apply
 
-    def _segments(self, t: float, quats: dict[int, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        seg = _IDENTITY_SEGMENTS.copy()
-        fresh = np.zeros(_N, dtype=bool)
-        g = yaw_quat(self._recenter_yaw)
+    def _segments(self, t: float, quats: dict[int, np.ndarray]) -> tuple[list[Any], list[bool], Any]:
+        """The 14 segment orientations, which of them a fresh sensor drove, and the pelvis orientation."""
+        seg: list[Any] = [_IDENTITY] * _N
+        fresh = [False] * _N
+        yaw = self._recenter_yaw
+        if self._g is None or self._g[0] != yaw:
+            self._g = (yaw, tuple(yaw_quat(yaw).tolist()))
+        g = self._g[1]
         sensed: set[str] = set()
         pelvis_sensor = g
         if self._cal is not None:
@@ -273,7 +388,9 @@ class SkeletonStage:
             if have:
                 if len(have) < len(ids):
                     mats = mats[have]
-                q_seg = np.matmul(mats, np.array([quats[ids[k]] for k in have])[:, :, None])[:, :, 0]
+                q_seg = np.matmul(mats, np.array([quats[ids[k]] for k in have])[:, :, None])[:, :, 0].tolist()
+                last_seen = self._last_seen
+                stale = self.stale_after_s
                 for n, k in enumerate(have):
                     i = rows[k]
                     sensed.add(sites[k])
@@ -281,16 +398,16 @@ class SkeletonStage:
                         pelvis_sensor = q_seg[n]
                         continue
                     seg[i] = q_seg[n]
-                    fresh[i] = t - self._last_seen.get(ids[k], -np.inf) <= self.stale_after_s
+                    fresh[i] = t - last_seen.get(ids[k], -math.inf) <= stale
         mode = self.body.pelvis
         if mode in ("chest", "chest_heading") and "chest" in sensed:
-            chest = seg[SEGMENT_INDEX["chest"]]
-            pelvis = chest if mode == "chest" else yaw_quat(float(heading_rad(chest)))
+            chest = seg[_CHEST]
+            pelvis = chest if mode == "chest" else _yaw(heading_of(*chest))
         elif mode == "sensor" and "pelvis" in sensed:
             pelvis = pelvis_sensor
         elif mode == "thighs_heading" and sensed & {"left_thigh", "right_thigh"}:
-            hs = [float(heading_rad(seg[SEGMENT_INDEX[s]])) for s in ("left_thigh", "right_thigh") if s in sensed]
-            pelvis = yaw_quat(float(np.arctan2(np.mean(np.sin(hs)), np.mean(np.cos(hs)))))
+            hs = [heading_of(*seg[SEGMENT_INDEX[s]]) for s in ("left_thigh", "right_thigh") if s in sensed]
+            pelvis = _yaw(float(np.arctan2(np.mean(np.sin(hs)), np.mean(np.cos(hs)))))
         else:
             pelvis = g
         for i, follows in self._follow:
@@ -311,9 +428,12 @@ class SkeletonStage:
                 self._flag_since.pop(joint, None)
                 self.rom_warnings.pop(joint, None)
 
-    def _ankle_heights(self, offsets: np.ndarray) -> dict[str, float]:
-        """Each ankle's height relative to the pelvis joint (negative: below), metres."""
-        return {side: float(offsets[rows, 2].sum()) for side, rows in _LEG_ROWS.items()}
+    def _ankle_heights(self, offsets: list[tuple[float, float, float]]) -> dict[str, float]:
+        """Each ankle's height relative to the pelvis joint (negative: below), metres: the vertical parts
+        of the shin, thigh and pelvis segment vectors, summed in that order."""
+        (ls, lt, lp), (rs, rt, rp) = _LEG_ROWS["left"], _LEG_ROWS["right"]
+        return {"left": offsets[ls][2] + offsets[lt][2] + offsets[lp][2],
+                "right": offsets[rs][2] + offsets[rt][2] + offsets[rp][2]}
 
     def _flight(self, t: float, value: Any) -> str:
         """Feed the jump tracker the trunk sensor's specific force (world frame); returns its state."""
@@ -321,43 +441,50 @@ class SkeletonStage:
         acc = getattr(value, "acc_m_s2", None)
         force = None
         if sid is not None and acc and sid in acc and sid in value.quat:
-            fx, fy, fz = rotate(value.quat[sid], acc[sid])
-            force = (float(fx), float(fy), float(fz))
+            w, x, y, z = np.asarray(value.quat[sid], dtype=np.float64).tolist()
+            vx, vy, vz = map(float, acc[sid])
+            # q ⊗ (0, f) ⊗ q*, `bodypad.core.kinematics.rotate`
+            tx = 2.0 * (y * vz - z * vy)
+            ty = 2.0 * (z * vx - x * vz)
+            tz = 2.0 * (x * vy - y * vx)
+            force = (vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx))
         before = self.jump.state
         state = self.jump.update(t, force)
         if before == "ground" and state != "ground":
-            self._takeoff_m = self._pelvis_m.copy()  # the root at the last tick on the ground
+            self._takeoff_m = list(self._pelvis_m)  # the root at the last tick on the ground
         elif before == "airborne" and state == "ground":
             self._plant = None  # landed: the support ankle is planted on the floor where it comes down
             self._landed = True
             self._takeoff_m = None
         return state
 
-    def _fly(self, t: float, offsets: np.ndarray) -> np.ndarray:
+    def _fly(self, t: float) -> list[float]:
         """The body in the air: the root on its ballistic rise above the take-off point."""
         assert self._takeoff_m is not None
-        self._pelvis_m = self._takeoff_m + np.array([0.0, 0.0, self.jump.rise_m(t)])
-        return self._pelvis_m + joints_from_offsets(offsets)
+        x, y, z = self._takeoff_m
+        self._pelvis_m = [x + 0.0, y + 0.0, z + self.jump.rise_m(t)]
+        return self._pelvis_m
 
-    def _place(self, t: float, offsets: np.ndarray, support: str, support_down: bool) -> np.ndarray:
-        ankle = JOINT_INDEX[f"{support}_ankle"]
-        body = joints_from_offsets(offsets)  # every joint relative to the pelvis joint, eq. (8)
+    def _place(self, t: float, body: list[tuple[float, float, float]], support: str, support_down: bool) -> list[float]:
+        """The root (pelvis joint) from the planted support ankle; `body` every joint relative to the root."""
+        ax, ay, az = body[_ANKLE[support]]
         if self._plant is None or self._plant[0] != support:
             # plant the new support ankle where it is now: no jump at the switch
-            self._plant = (support, self._pelvis_m + body[ankle])
+            px, py, pz = self._pelvis_m
+            self._plant = (support, [px + ax, py + ay, pz + az])
             self._plant_t = t
             if self._landed:  # back from a jump: the foot is on the floor, whatever the flight estimate said
-                self._plant[1][2] = self.skeleton.lengths_m["ankle_height_m"]
+                self._plant[1][2] = self._floor_m
                 self._landed = False
         _, plant = self._plant
         if support_down:
             dt = max(t - self._plant_t, 0.0)
-            floor = self.skeleton.lengths_m["ankle_height_m"]
+            floor = self._floor_m
             plant[2] += (floor - plant[2]) * min(1.0, dt / FLOOR_EASE_S)
         self._plant_t = t
-        # eq. (9) up the support leg, then eq. (8) from the pelvis
-        self._pelvis_m = plant - body[ankle]
-        return self._pelvis_m + body
+        # eq. (9) up the support leg; eq. (8) from the pelvis follows
+        self._pelvis_m = [plant[0] - ax, plant[1] - ay, plant[2] - az]
+        return self._pelvis_m
 
     # --- pipeline ------------------------------------------------------------------------------
 
