@@ -267,7 +267,7 @@ def test_update_many_leaves_the_state_streaming_leaves(name, mounted):
         streamed = SensorFusion(spec, name, mount=mount)
         each = np.empty((len(t), 4))
         for i in range(len(t)):
-            streamed.update(float(t[i]), acc[i], gyr[i], mag[i])
+            streamed.update(float(t[i]), acc[i].tolist(), gyr[i].tolist(), mag[i].tolist())
             each[i] = streamed.quat
         rng = np.random.default_rng(seed)
         # the whole recording in one call, and in calls of random lengths
