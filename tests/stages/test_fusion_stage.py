@@ -5,7 +5,6 @@ import pytest
 
 from bodypad.core import quat
 from bodypad.core.frames import Mount
-from bodypad.errors import EndOfStream
 from bodypad.pipeline import Pipeline
 from bodypad.protocol import Hello, Sample, encode_packet
 from bodypad.protocol.timebase import DeviceClock
@@ -13,6 +12,7 @@ from bodypad.recording import SessionWriter
 from bodypad.stages.fusion import FusionStage
 from bodypad.transports import open_source
 from bodypad.transports.base import Chunk
+from tests.sim.conftest import drain
 
 
 class Last:
@@ -95,14 +95,8 @@ def _ticks(url, per_tick):
     from bodypad.protocol import Framer
     from bodypad.sensors import SensorTable
 
-    source, framer, table = open_source(url), Framer(), SensorTable()
-    source.open()
-    chunks = []
-    try:
-        while True:
-            chunks += source.read(0.0)
-    except EndOfStream:
-        pass
+    _, chunks = drain(url)
+    framer, table = Framer(), SensorTable()
     for start in range(0, len(chunks), per_tick):
         group = chunks[start:start + per_tick]
         yield Tick(group[-1].t_s, tuple(p for c in group for p in framer.feed(c.data)), table)

@@ -183,26 +183,25 @@ class _Rows:
         return self._data[: self._n]
 
 
+def _relative(a: list[float], b: list[float]) -> tuple[float, float, float, float]:
+    """``a ⊗ b*`` for two quaternions given as floats, with the conjugate's signs folded in (the same
+    operations as `bodypad.core.quat.multiply` of `conjugate`)."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return (w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2, x1 * w2 - w1 * x2 - y1 * z2 + z1 * y2,
+            x1 * z2 - w1 * y2 + y1 * w2 - z1 * x2, -w1 * z2 - x1 * y2 + y1 * x2 + z1 * w2)
+
+
 def _angle_deg(a: list[float], b: list[float]) -> float:
     """`bodypad.core.quat.angle_between` of two quaternions given as floats, in degrees: the angle of
     ``a ⊗ b*``, ``2·atan2(|v|, |w|)`` (the same operations as the array functions)."""
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2  # a ⊗ b* with the conjugate's signs folded in
-    x = x1 * w2 - w1 * x2 - y1 * z2 + z1 * y2
-    y = x1 * z2 - w1 * y2 + y1 * w2 - z1 * x2
-    z = -w1 * z2 - x1 * y2 + y1 * x2 + z1 * w2
+    w, x, y, z = _relative(a, b)
     return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w)) * _RAD_TO_DEG
 
 
 def _rotvec_of_relative(a: list[float], b: list[float]) -> tuple[float, float, float]:
     """`bodypad.core.quat.to_rotvec` of ``a ⊗ b*`` for two quaternions given as floats (rad)."""
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
-    x = x1 * w2 - w1 * x2 - y1 * z2 + z1 * y2
-    y = x1 * z2 - w1 * y2 + y1 * w2 - z1 * x2
-    z = -w1 * z2 - x1 * y2 + y1 * x2 + z1 * w2
+    w, x, y, z = _relative(a, b)
     if w < 0.0:  # canonical: w >= 0
         w, x, y, z = -w, -x, -y, -z
     w = -1.0 if w < -1.0 else 1.0 if w > 1.0 else w
