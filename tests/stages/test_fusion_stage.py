@@ -6,7 +6,7 @@ import pytest
 from bodypad.core import quat
 from bodypad.core.frames import Mount
 from bodypad.pipeline import Pipeline
-from bodypad.protocol import Hello, Sample, encode_packet
+from bodypad.protocol import Hello, Sample, Scale, encode_packet
 from bodypad.protocol.timebase import DeviceClock
 from bodypad.recording import SessionWriter
 from bodypad.stages.fusion import FusionStage
@@ -157,3 +157,23 @@ def test_a_block_of_ticks_fuses_as_the_ticks_one_by_one(filter_name):
     assert run_block.framer.stats.as_dict() == run_one.framer.stats.as_dict()
     assert run_block.status()["sensors"] == run_one.status()["sensors"]
     assert run_block.ticks == run_one.ticks
+
+
+def test_earlier_samples_of_a_restarted_node_are_timed_by_its_new_clock():
+    from bodypad.pipeline import Tick
+    from bodypad.sensors import SensorTable
+
+    def sample(i, t_us):
+        return Sample(5, i, t_us, (0, 0, 2048 + i), (1, 2, 3 + i))
+
+    stage = FusionStage()
+    stage.earlier_for = frozenset({5})
+    old, new = Hello(5, 1, 16, 2000, 0, 100, (1, 0, 0), 1), Hello(5, 1, 8, 2000, 0, 100, (1, 0, 0), 1)
+    table = SensorTable()
+    # a node sends two samples, restarts with another range (its clock from 0) and sends two more
+    out = stage.process(Tick(0.1, (old, sample(0, 9_000_000), sample(1, 9_010_000), new, sample(0, 1_000),
+                                   sample(1, 11_000)), table))
+    assert out.updated == {5}
+    (age, acc, _), = out.earlier[5]
+    assert age == pytest.approx(0.01)
+    assert acc[2] == pytest.approx(2048 * Scale.from_hello(new).acc_m_s2_per_count)

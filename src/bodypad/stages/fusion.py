@@ -102,7 +102,7 @@ class FusionStage:
                 t_dev = sensor.clock.seconds(packet.t_device_us)
                 sensor.fusion.update(t_dev, acc, gyr, mag)
                 sid = packet.sensor_id
-                if sid in keep and sid in acc_now:
+                if sid in keep and sid in t_now:
                     earlier.setdefault(sid, []).append((t_now[sid], acc_now[sid], gyr_now[sid]))
                 t_now[sid] = t_dev
                 updated.add(sid)
@@ -113,6 +113,9 @@ class FusionStage:
                 known = sensors.get(packet.sensor_id)
                 if known is None or not _same_config(known.hello, packet):
                     sensors[packet.sensor_id] = _Sensor(packet, self.filter_name, self.mounts.get(packet.sensor_id))
+                    # a restarted node: its new clock starts afresh, earlier samples are not timed against it
+                    t_now.pop(packet.sensor_id, None)
+                    earlier.pop(packet.sensor_id, None)
                 else:
                     known.hello = packet
         if not updated:
