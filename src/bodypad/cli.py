@@ -213,7 +213,7 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
     console = RunConsole(stages, expected=expected, quiet=args.quiet)  # status panel or lines, keys r/p/q
     console.install(stages)
     pipeline = Pipeline(source, stages, recorder=recorder, on_status=console.on_status,
-                        status_interval_s=console.interval_s)
+                        status_interval_s=console.interval_s, split_front=True)
     if server is not None and viewer is not None:
         viewer.attach(pipeline)
         pipeline.add_shutdown_hook(server.close)

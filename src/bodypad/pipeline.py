@@ -73,6 +73,19 @@ class TickBlock:
     other_tick: tuple[int, ...]
     sensors: SensorTable
 
+    def split(self, n: int) -> tuple[TickBlock, TickBlock]:
+        """The first `n` ticks and the rest, as two blocks."""
+        r = int(np.searchsorted(self.sample_tick, n, side="left"))
+        samples, others = self.decoded.samples, self.decoded.others
+        head_others = tuple(o for o, j in zip(others, self.other_tick, strict=True) if j < n)
+        tail_others = tuple((before - r, end, packet)
+                            for (before, end, packet), j in zip(others, self.other_tick, strict=True) if j >= n)
+        head = TickBlock(self.t_s[:n], Decoded(samples.take(slice(0, r)), head_others), self.sample_tick[:r],
+                         self.other_tick[:len(head_others)], self.sensors)
+        tail = TickBlock(self.t_s[n:], Decoded(samples.take(slice(r, None)), tail_others), self.sample_tick[r:] - n,
+                         tuple(j - n for j in self.other_tick[len(head_others):]), self.sensors)
+        return head, tail
+
     def ticks(self) -> list[Tick]:
         """The same as one `Tick` each (packets in stream order), for a stage that takes ticks one by one."""
         packets: list[list[Packet]] = [[] for _ in self.t_s]
@@ -173,6 +186,7 @@ class Pipeline:
         on_status: Callable[[dict[str, Any]], None] | None = None,
         latency_window: int = LATENCY_WINDOW,
         max_backlog_s: float = MAX_BACKLOG_S,
+        split_front: bool = False,
     ) -> None:
         self.source = source
         self.stages = list(stages)
@@ -194,6 +208,11 @@ class Pipeline:
         self.dropped_chunks = 0
         self.dropped_packets = 0
         self._folded: list[Chunk] = []
+        #: Run the front in a second process when the source allows it (`bodypad.front_process`).
+        self.split_front = split_front
+        self._front: Any = None  # the running `bodypad.front_process.FrontProcess`, if any
+        self._front_state: dict[str, Any] | None = None  # its latest `front_status()`
+        self._outbox: list[tuple[Any, int, float, float, bool]] | None = None  # in the front process: ticks to send
         self._requesters: list[Any] = [s for s in self.stages if callable(getattr(s, "take_requests", None))]
         self._request_handlers: list[Any] = [s for s in self.stages if callable(getattr(s, "handle_request", None))]
 
@@ -210,52 +229,122 @@ class Pipeline:
         """Run until `duration_s` of wall time passed, the source ends, or `stop()`. Always shuts down."""
         wall_start = time.monotonic()
         deadline = wall_start + duration_s if duration_s is not None else math.inf
-        next_status = wall_start + self.status_interval_s
         reason = "stopped"
-        fold_s = 0.0
         try:
             self.source.open()
-            fold_s = float(getattr(self.source, "tick_s", 0.0) or 0.0)
             # Some sources learn their sensor names only when opened (a replay reads its header).
             self.sensors.names.update(getattr(self.source, "sensor_names", None) or {})
             log.debug("source open: %s (realtime=%s)", self.source.describe(), self.source.realtime)
-            while not self._stop.is_set():
-                now = time.monotonic()
-                if now >= deadline:
-                    reason = "duration"
-                    break
-                try:
-                    chunks = self.source.read(min(READ_TIMEOUT_S, max(deadline - now, 0.0)))
-                except EndOfStream:
-                    reason = "end of stream"
-                    if self._folded:
-                        self._handle_chunks(self._folded)
-                        self._folded = []
-                    break
-                if chunks:
-                    if self.source.realtime:
-                        # A live source's backlog (the stages fell behind) is one tick: every sample
-                        # still reaches fusion, the later stages run once on the newest state.
-                        self._handle_chunks(chunks)
-                    elif fold_s > 0.0:
-                        self._fold(chunks, fold_s)
-                    else:
-                        for chunk in chunks:
-                            self._handle_chunks((chunk,))
-                elif self.recorder is not None:
-                    self.recorder.flush_if_due()
-                self._watch_connection()
-                if self.on_status is not None and time.monotonic() >= next_status:
-                    next_status += self.status_interval_s
-                    self.on_status(self.status())
+            if self.split_front and self._can_split():
+                from bodypad.front_process import FrontProcess
+
+                self._front = FrontProcess(self)
+                reason = self._run_split(wall_start, deadline)
             else:
-                reason = self._stop_reason
+                reason = self._run_inline(wall_start, deadline)
         except KeyboardInterrupt:
             reason = "interrupted"
         finally:
             log.debug("shutting down (%s)", reason)
             self._shutdown()
-        return RunSummary(reason, time.monotonic() - wall_start, self.source.now_s(), self.status())
+        front = self._front_state if self._front is not None else None
+        source_s = front["now_s"] if front is not None else self.source.now_s()
+        return RunSummary(reason, time.monotonic() - wall_start, source_s, self.status())
+
+    def _run_inline(self, wall_start: float, deadline: float) -> str:
+        """The loop in this process: read, decode, run every stage."""
+        next_status = wall_start + self.status_interval_s
+        fold_s = float(getattr(self.source, "tick_s", 0.0) or 0.0)
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if now >= deadline:
+                return "duration"
+            try:
+                chunks = self.source.read(min(READ_TIMEOUT_S, max(deadline - now, 0.0)))
+            except EndOfStream:
+                if self._folded:
+                    self._handle_chunks(self._folded)
+                    self._folded = []
+                return "end of stream"
+            if chunks:
+                if self.source.realtime:
+                    # A live source's backlog (the stages fell behind) is one tick: every sample
+                    # still reaches fusion, the later stages run once on the newest state.
+                    self._handle_chunks(chunks)
+                elif fold_s > 0.0:
+                    self._fold(chunks, fold_s)
+                else:
+                    for chunk in chunks:
+                        self._handle_chunks((chunk,))
+            elif self.recorder is not None:
+                self.recorder.flush_if_due()
+            self._watch_connection()
+            if self.on_status is not None and time.monotonic() >= next_status:
+                next_status += self.status_interval_s
+                self.on_status(self.status())
+        return self._stop_reason
+
+    # -- the front in a second process ------------------------------------------------------------------
+    def _can_split(self) -> bool:
+        """Whether the front may run in a second process: a source that is not paced, folded into ticks,
+        a first stage that takes blocks, later stages to run here, no recorder, fork and a second CPU."""
+        import os
+        import sys
+
+        if self.source.realtime or not float(getattr(self.source, "tick_s", 0.0) or 0.0) > 0.0:
+            return False
+        if len(self.stages) < 2 or not callable(getattr(self.stages[0], "process_block", None)):
+            return False
+        if callable(getattr(self.stages[0], "handle_request", None)) or self.recorder is not None:
+            return False
+        cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+        return sys.platform.startswith("linux") and hasattr(os, "fork") and cpus >= 2
+
+    def _run_split(self, wall_start: float, deadline: float) -> str:
+        """The loop while the front process reads, decodes and runs the first stage: the later stages
+        on the ticks it sends, in order."""
+        front = self._front
+        unpack = getattr(self.stages[0], "unpack_values", None)
+        next_status = wall_start + self.status_interval_s
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if now >= deadline:
+                return "duration"
+            message = front.receive(min(READ_TIMEOUT_S, max(deadline - now, 0.0)))
+            if message is not None:
+                self._front_state = message.status
+                values = unpack(message.values) if unpack is not None else message.values
+                for value, meta in zip(values, message.ticks, strict=True):
+                    self._deliver(value, *meta)
+                if message.final is not None:
+                    self.sensors, self.framer.stats = message.final
+                    return "end of stream"
+            if self.on_status is not None and time.monotonic() >= next_status:
+                next_status += self.status_interval_s
+                self.on_status(self.status())
+        return self._stop_reason
+
+    def run_front(self, send: Callable[[list[Any], dict[str, Any], Any], None]) -> None:
+        """The front process's loop (`bodypad.front_process`; the source is open): read, fold, decode and
+        run the first stage; after each read, ``send(ticks, front_status, final)`` the ticks it completed
+        as ``(value, chunks, decode_s, first_s, first_ran)``; at the end of the stream ``final`` is
+        ``(sensor table, framer stats)``, else None."""
+        self._outbox = []
+        fold_s = float(self.source.tick_s)
+        while True:
+            try:
+                chunks = self.source.read(READ_TIMEOUT_S)
+            except EndOfStream:
+                if self._folded:
+                    self._handle_chunks(self._folded)
+                    self._folded = []
+                send(self._outbox, self._front_status(), (self.sensors, self.framer.stats))
+                return
+            if chunks:
+                self._fold(chunks, fold_s)
+            if self._outbox:
+                send(self._outbox, self._front_status(), None)
+                self._outbox = []
 
     def _fold(self, chunks: Sequence[Chunk], tick_s: float) -> None:
         """A source that is not paced (``tick_s`` > 0): one tick per `tick_s` of source time. A tick is
@@ -293,16 +382,8 @@ class Pipeline:
         has_packets = np.zeros(n, dtype=bool)
         has_packets[block.sample_tick] = True
         has_packets[list(block.other_tick)] = True
-        for j, (group, value) in enumerate(zip(groups, values, strict=True)):
-            before = time.perf_counter()
-            self.latency["decode"].add(decode_s)
-            if has_packets[j]:
-                self.latency[first.name].add(first_s)  # type: ignore[union-attr]
-                if value is not None:
-                    self._run_stages(value, 1, before)
-            self.latency["tick"].add(decode_s + first_s + time.perf_counter() - before)
-            self.ticks += 1
-            self.chunks += len(group)
+        for group, value, ran in zip(groups, values, has_packets.tolist(), strict=True):
+            self._deliver(value if ran else None, len(group), decode_s, first_s, ran)
 
     def _decode_block(self, groups: list[list[Chunk]]) -> TickBlock:
         """Record the groups' chunks and decode their bytes at once; a sample's arrival time is its chunk's."""
@@ -343,12 +424,26 @@ class Pipeline:
         started = time.perf_counter()
         packets = self._decode(chunks)
         decoded = time.perf_counter()
-        self.latency["decode"].add(decoded - started)
-        if packets and self.stages:
-            self._run_stages(Tick(chunks[-1].t_s, tuple(packets), self.sensors), 0, decoded)
-        self.latency["tick"].add(time.perf_counter() - started)
+        value, ran = None, bool(packets and self.stages)
+        if ran:
+            value = self.stages[0].process(Tick(chunks[-1].t_s, tuple(packets), self.sensors))
+        self._deliver(value, len(chunks), decoded - started, time.perf_counter() - decoded, ran)
+
+    def _deliver(self, value: Any, chunks: int, decode_s: float, first_s: float, first_ran: bool) -> None:
+        """One tick after the first stage (`first_ran`: it ran, taking `first_s`, and returned `value`): the
+        later stages run on `value`, the tick is accounted. In the front process it is kept for sending."""
+        if self._outbox is not None:
+            self._outbox.append((value, chunks, decode_s, first_s, first_ran))
+            return
+        before = time.perf_counter()
+        self.latency["decode"].add(decode_s)
+        if first_ran:
+            self.latency[self.stages[0].name].add(first_s)
+            if value is not None:
+                self._run_stages(value, 1, before)
+        self.latency["tick"].add(decode_s + first_s + time.perf_counter() - before)
         self.ticks += 1
-        self.chunks += len(chunks)
+        self.chunks += chunks
 
     def _run_stages(self, value: Any, first: int, before: float) -> None:
         """Stages from index `first` on `value` (timing each from `before`), then the requests between them."""
@@ -376,6 +471,8 @@ class Pipeline:
     def _shutdown(self) -> None:
         closers: list[tuple[str, Callable[[], None]]] = [(f"stage {s.name}", s.close) for s in reversed(self.stages)]
         closers += [("shutdown hook", hook) for hook in reversed(self._hooks)]
+        if self._front is not None:
+            closers.append(("front process", self._front.close))
         if self.recorder is not None:
             closers.append(("recorder", self.recorder.close))
         closers.append(("source", self.source.close))
@@ -385,20 +482,40 @@ class Pipeline:
             except Exception:  # one broken closer must not keep inputs held or files open
                 log.exception("error while closing %s", what)
 
-    def status(self) -> dict[str, Any]:
-        """A snapshot for status lines and the run summary (plain JSON-able values)."""
+    def front_status(self) -> dict[str, Any]:
+        """What the front reports: the source (``source``, ``transport``, ``t_s``), the sensor table
+        (``sensors``, ``stale``), the framer counters (``framer``) and the first stage's ``status()``
+        (``stages``). With the front in a second process, as of its latest message."""
+        return {k: v for k, v in self._front_status().items() if k != "now_s"}
+
+    def _front_status(self) -> dict[str, Any]:
+        state = self._front_state
+        if self._front is not None and state is not None:
+            # this process opened the source before the fork and closes it at shutdown, as without one
+            connected = self.source.status().get("connected", True)
+            return {**state, "transport": {**state["transport"], "connected": connected}}
         now_s = self.source.now_s()
         framer = self.framer.stats.as_dict()
-        sequence = self.framer.stats.sequence
+        first = self.stages[0] if self.stages else None
         return {
             "source": self.source.describe(),
             "transport": self.source.status(),
+            "now_s": now_s,
             "t_s": round(now_s, 3),
-            "sensors": self.sensors.summary(now_s, sequence),
+            "sensors": self.sensors.summary(now_s, self.framer.stats.sequence),
             "stale": self.sensors.stale(now_s),
             "framer": {k: v for k, v in framer.items() if k != "sequence"},
+            "stages": {first.name: first.status()} if callable(getattr(first, "status", None)) else {},
+        }
+
+    def status(self) -> dict[str, Any]:
+        """A snapshot for status lines and the run summary (plain JSON-able values)."""
+        front = self.front_status()
+        return {
+            **{k: v for k, v in front.items() if k != "stages"},
             "backlog": {"ticks": self.ticks, "chunks": self.chunks, "dropped_chunks": self.dropped_chunks,
                         "dropped_packets": self.dropped_packets},
             "latency": {name: stats.summary() for name, stats in self.latency.items()},
-            "stages": {s.name: s.status() for s in self.stages if callable(getattr(s, "status", None))},
+            "stages": {**front["stages"],
+                       **{s.name: s.status() for s in self.stages[1:] if callable(getattr(s, "status", None))}},
         }

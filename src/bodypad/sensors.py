@@ -20,6 +20,9 @@ RATE_WINDOW_S = 1.0
 
 #: Below this many samples `observe_columns` loops instead of grouping by sensor.
 _LOOP_BELOW = 256
+#: A sensor's arrival times beyond this many are trimmed to the rate window as they come, so the
+#: table stays bounded when nothing asks for the rate (a full-speed replay without a status line).
+_RECENT_MAX = 4096
 
 
 @dataclass(slots=True)
@@ -40,12 +43,17 @@ class SensorState:
     def rate_hz(self, now_s: float) -> float:
         """Samples per second over the last `RATE_WINDOW_S` of source time."""
         recent = self._recent_s
-        while recent and recent[0] <= now_s - RATE_WINDOW_S:
-            recent.popleft()
+        self._trim(now_s)
         if self.first_seen_s is None:
             return 0.0
         span = min(RATE_WINDOW_S, max(now_s - self.first_seen_s, 1e-9))
         return len(recent) / span
+
+    def _trim(self, now_s: float) -> None:
+        """Forget arrival times older than the rate window before `now_s`."""
+        recent = self._recent_s
+        while recent and recent[0] <= now_s - RATE_WINDOW_S:
+            recent.popleft()
 
     def is_stale(self, now_s: float, stale_after_s: float) -> bool:
         """No sample for longer than `stale_after_s` (or none yet since the sensor was seen)."""
@@ -74,6 +82,8 @@ class SensorTable:
             state.samples += 1
             state.last_sample_s = t_s
             state._recent_s.append(t_s)
+            if len(state._recent_s) > _RECENT_MAX:
+                state._trim(t_s)
             if state.hello is None:
                 state.samples_without_hello += 1
         elif isinstance(packet, Hello):
@@ -100,6 +110,8 @@ class SensorTable:
                 state.samples += 1
                 state.last_sample_s = t
                 state._recent_s.append(t)
+                if len(state._recent_s) > _RECENT_MAX:
+                    state._trim(t)
                 if state.hello is None:
                     state.samples_without_hello += 1
             return
@@ -111,6 +123,8 @@ class SensorTable:
             state.samples += stop - start
             state.last_sample_s = stamps[-1]
             state._recent_s.extend(stamps)
+            if len(state._recent_s) > _RECENT_MAX:
+                state._trim(stamps[-1])
             if state.hello is None:
                 state.samples_without_hello += stop - start
 

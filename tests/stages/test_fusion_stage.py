@@ -1,5 +1,7 @@
 """The fusion stage inside a real pipeline: HELLO scaling, device clock, orientation, status."""
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -157,6 +159,65 @@ def test_a_block_of_ticks_fuses_as_the_ticks_one_by_one(filter_name):
     assert run_block.framer.stats.as_dict() == run_one.framer.stats.as_dict()
     assert run_block.status()["sensors"] == run_one.status()["sensors"]
     assert run_block.ticks == run_one.ticks
+
+
+def test_a_block_with_hellos_inside_fuses_as_the_ticks_one_by_one(tmp_path):
+    # Two sensors from the simulator; in the middle of a read, sensor 1 restarts with another gyroscope
+    # range and sensor 9 joins, sending samples before its HELLO: the ticks up to the last such packet go
+    # one by one, the rest of the read as a block, with the same result as every tick one by one.
+    from bodypad.errors import EndOfStream
+
+    source = open_source("sim://fps-demo?speed=max&duration_s=4&sensors=2&seed=2")
+    source.open()
+    chunks = []
+    try:
+        while True:
+            chunks += source.read(0.0)
+    except EndOfStream:
+        pass
+    restart, join = Hello(1, 1, 16, 1000, 0, 200, (1, 0, 0), 7), Hello(9, 1, 8, 2000, 0, 200, (1, 0, 0), 9)
+    path = tmp_path / "hellos.bpr"
+    with SessionWriter(path, {}) as writer:
+        for i, chunk in enumerate(chunks):
+            extra = b""
+            if 300 <= i < 340:  # sensor 9's samples, first without a HELLO
+                k = i - 300
+                extra += encode_packet(Sample(9, k, 5_000 * k, (10, -20, 4096 + k), (3 * k, 2, -k)))
+            if i == 320:
+                extra += encode_packet(join)
+            if i == 330:
+                extra += encode_packet(restart)
+            writer.write_chunk(Chunk(chunk.t_s, chunk.data + extra))
+    block, one = FusionStage(), OneTickAtATime()
+    block.earlier_for = one.earlier_for = frozenset({1, 9})
+    run_block, got = _folded_run(block, f"replay://{path}?speed=max")
+    run_one, expected = _folded_run(one, f"replay://{path}?speed=max")
+    assert len(got) == len(expected) > 150
+    for a, b in zip(got, expected, strict=True):
+        assert (a.t_s, a.updated, a.acc_m_s2, a.gyr_rad_s, a.earlier) == \
+            (b.t_s, b.updated, b.acc_m_s2, b.gyr_rad_s, b.earlier)
+        assert a.quat.keys() == b.quat.keys()
+        for sid in a.quat:
+            np.testing.assert_array_equal(a.quat[sid], b.quat[sid])
+    assert block.status() == one.status() and block.status()["samples_before_hello"] == {"9": 21}
+    assert 9 in got[-1].quat and run_block.status()["sensors"] == run_one.status()["sensors"]
+
+
+def test_packed_values_unpack_equal_in_the_same_order():
+    url = "sim://fps-demo?speed=max&duration_s=3&seed=1&loss=0.05"
+    stage = FusionStage()
+    stage.earlier_for = frozenset({0, 4})
+    _, values = _folded_run(stage, url)
+    values = [None, *values[:40], None, *values[40:]]
+    back = FusionStage.unpack_values(pickle.loads(pickle.dumps(FusionStage.pack_values(values))))
+    assert len(back) == len(values) > 100
+    for a, b in zip(values, back, strict=True):
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert (a.t_s, a.acc_m_s2, a.gyr_rad_s, a.earlier) == (b.t_s, b.acc_m_s2, b.gyr_rad_s, b.earlier)
+            assert list(a.updated) == list(b.updated) and list(a.quat) == list(b.quat)
+            for sid in a.quat:
+                np.testing.assert_array_equal(a.quat[sid], b.quat[sid])
 
 
 def test_earlier_samples_of_a_restarted_node_are_timed_by_its_new_clock():

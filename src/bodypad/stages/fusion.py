@@ -129,18 +129,16 @@ class FusionStage:
         """`process` for the consecutive ticks of a `TickBlock` (a replay at full speed): the same values,
         one per tick, from one `SensorFusion.update_many` call per sensor over all of the block's samples.
 
-        A block in which a HELLO introduces or reconfigures a sensor, or a sample arrives before its
-        sensor's HELLO, is processed tick by tick."""
+        The ticks up to the last one in which a HELLO introduces or reconfigures a sensor, or a sample
+        arrives from a sensor that has not sent one, are processed tick by tick; the rest as a block."""
         sensors = self._sensors
         columns = block.decoded.samples
-        for _, _, packet in block.decoded.others:
-            if isinstance(packet, Hello):
-                known = sensors.get(packet.sensor_id)
-                if known is None or not _same_config(known.hello, packet):
-                    return [self.process(t) for t in block.ticks()]
         order, groups = group_rows(columns.sensor_id)
-        if any(sid not in sensors for sid, _, _ in groups):
-            return [self.process(t) for t in block.ticks()]
+        upto = self._configuring_ticks(block, order, groups)
+        if upto:
+            head, tail = block.split(upto)
+            out = [self.process(t) for t in head.ticks()]
+            return out + self.process_block(tail) if tail.t_s else out
         for _, _, packet in block.decoded.others:  # same configuration: only the stored HELLO changes
             if isinstance(packet, Hello):
                 sensors[packet.sensor_id].hello = packet
@@ -190,6 +188,52 @@ class FusionStage:
             earlier = {sid: rows[j] for sid, rows in earlier_by.items() if j in rows}
             out.append(Orientations(t_s, quat, frozenset(now), {sid: v[0] for sid, v in now.items()},
                                     {sid: v[1] for sid, v in now.items()}, earlier))
+        return out
+
+    def _configuring_ticks(self, block: TickBlock, order: np.ndarray, groups: list[tuple[int, int, int]]) -> int:
+        """How many leading ticks of `block` must go tick by tick: through the last HELLO that introduces
+        or reconfigures a sensor and the last sample of a sensor that sends no HELLO in the block."""
+        upto = 0
+        latest = {sid: s.hello for sid, s in self._sensors.items()}
+        for (_, _, packet), j in zip(block.decoded.others, block.other_tick, strict=True):
+            if isinstance(packet, Hello):
+                known = latest.get(packet.sensor_id)
+                if known is None or not _same_config(known, packet):
+                    upto = j + 1
+                latest[packet.sensor_id] = packet
+        for sid, _, stop in groups:
+            if sid not in latest:  # samples before any HELLO: counted tick by tick
+                upto = max(upto, int(block.sample_tick[order[stop - 1]]) + 1)
+        return upto
+
+    @staticmethod
+    def pack_values(values: list[Orientations | None]) -> tuple[Any, ...]:
+        """Consecutive ticks' values as a few lists and one (R, 4) array, cheap to pickle: a full-speed
+        replay's front process sends them (`bodypad.front_process`); `unpack_values` rebuilds them."""
+        live = [v for v in values if v is not None]
+        keys: list[tuple[int, ...]] = []
+        prev: tuple[int, ...] = ()
+        for v in live:
+            k = tuple(v.quat)
+            if k != prev:
+                prev = k
+            keys.append(prev)  # one object while the sensors stay the same: pickled once
+        quat = np.array([q for v in live for q in v.quat.values()], dtype=np.float64).reshape(-1, 4)
+        return (len(values), [j for j, v in enumerate(values) if v is not None], [v.t_s for v in live], keys, quat,
+                [tuple(v.updated) for v in live], [v.acc_m_s2 for v in live], [v.gyr_rad_s for v in live],
+                [v.earlier for v in live])
+
+    @staticmethod
+    def unpack_values(packed: tuple[Any, ...]) -> list[Orientations | None]:
+        """The values `pack_values` packed: equal, with the sensors in the same order."""
+        n, where, times, keys, quat, updated, acc, gyr, earlier = packed
+        out: list[Orientations | None] = [None] * n
+        rows = list(quat)
+        start = 0
+        for j, t_s, k, u, a, g, e in zip(where, times, keys, updated, acc, gyr, earlier, strict=True):
+            stop = start + len(k)
+            out[j] = Orientations(t_s, dict(zip(k, rows[start:stop], strict=True)), frozenset(u), a, g, e)
+            start = stop
         return out
 
     def close(self) -> None:

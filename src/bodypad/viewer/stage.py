@@ -142,12 +142,15 @@ class ViewerStage:
     def _sensor_status(self) -> dict[str, Any]:
         """The attached pipeline's per-sensor rows and fusion phases (the parts of `Pipeline.status()` shown)."""
         p = self._pipeline
-        now_s = p.source.now_s()
-        out: dict[str, Any] = {"sensors": p.sensors.summary(now_s, p.framer.stats.sequence)}
-        fusion = next((s for s in p.stages if getattr(s, "name", None) == "fusion"
-                       and callable(getattr(s, "status", None))), None)
-        if fusion is not None:
-            out["stages"] = {"fusion": fusion.status()}
+        front = p.front_status()  # from the front process when a full-speed replay runs one
+        out: dict[str, Any] = {"sensors": front["sensors"]}
+        if "fusion" in front["stages"]:
+            out["stages"] = {"fusion": front["stages"]["fusion"]}
+        else:
+            fusion = next((s for s in p.stages if getattr(s, "name", None) == "fusion"
+                           and callable(getattr(s, "status", None))), None)
+            if fusion is not None:
+                out["stages"] = {"fusion": fusion.status()}
         return out
 
     def close(self) -> None:
