@@ -13,12 +13,17 @@ Then, in this one process:
    chunks per tick). ``age_at_output`` adds the wait before that: the source clock's age of the
    newest sample when the output call returned. CPU is this process's CPU time (all threads) over
    the wall time of the run, as a fraction of one core.
-2. Throughput: the same session through freshly built stages with ``replay://SESSION?speed=max``;
-   the factor is recorded seconds per wall second. At full speed a replay poses once per 20 ms of
-   recording (its ``tick_ms`` default; every sample is still decoded and fused, each read's samples
-   per sensor in one call); ``replay_per_chunk_x_realtime`` is the same with ``tick_ms=0`` (a pose
-   per recorded chunk, as the real-time run makes them), and ``replay_same_events`` says whether both
-   replays sent the same presses and releases in the same order.
+2. Throughput: the same session through freshly built stages with ``replay://SESSION?speed=max``,
+   run as ``bodypad run`` runs it; the factor is recorded seconds per wall second, the median of
+   ``--replay-runs`` runs (each one listed in ``replay_runs_x_realtime``). At full speed a replay
+   poses once per 20 ms of recording (its ``tick_ms`` default; every sample is still decoded and
+   fused, each read's samples per sensor in one call) and, given a second CPU, reads, decodes and
+   fuses in a second process while this one poses (`bodypad.front_process`; ``replay_front_process``
+   says whether it did). ``replay_one_process_x_realtime`` is the same replay kept in one process
+   (``replay_one_process_same_calls``: the same output calls), ``replay_per_chunk_x_realtime`` the
+   same with ``tick_ms=0`` (a pose per recorded chunk, as the real-time run makes them), and
+   ``replay_same_events`` says whether that replay sent the same presses and releases in the same
+   order. CPU figures of a split replay add both processes.
 3. Decode only: every recorded chunk fed to a fresh `Framer` (framing, COBS, CRC, packet decode),
    one timing per chunk: ``decode_only_p99_ms``. The pipeline's own ``decode`` step (framer plus the
    sensor table) in the real-time run is ``pipeline_decode_p99_ms``.
@@ -31,7 +36,7 @@ CPU time for the stages of a tick), ``decode_only_cpu_p99_ms`` and ``replay_x_re
 ``--profile-top N`` also runs the session at full speed under cProfile and prints the N functions
 with the most own time, and the cumulative time of each stage's ``process`` per tick.
 
-Usage: python bench/latency.py [--duration-s 60] [--backend log|record] [--profile-top 25] [--json]
+Usage: python bench/latency.py [--duration-s 60] [--backend log|record] [--replay-runs 3] [--profile-top 25] [--json]
 """
 
 from __future__ import annotations
@@ -110,10 +115,11 @@ def make_backend(name: str, sink: io.TextIOBase) -> Any:
     return create_backend("log", stream=sink) if name == "log" else create_backend("record")
 
 
-def run_session(url: str, backend_name: str, window: int, sink: io.TextIOBase,
-                probe: bool = False) -> tuple[Pipeline, Any, float, float, Age | None, Any]:
-    """Run the fps stages on `url`; the pipeline, its summary, wall and CPU seconds, the age probe and the
-    output backend."""
+def run_session(url: str, backend_name: str, window: int, sink: io.TextIOBase, probe: bool = False,
+                split_front: bool = True) -> tuple[Pipeline, Any, float, float, Age | None, Any]:
+    """Run the fps stages on `url` as ``bodypad run`` does (`split_front`: a full-speed replay's front in a
+    second process where possible); the pipeline, its summary, wall and CPU seconds (this process and
+    the front process), the age probe and the output backend."""
     source = open_source(url)
     backend = make_backend(backend_name, sink)
     stages: list[Any] = build_stages(source, PROFILE, None, backend=backend)
@@ -122,10 +128,25 @@ def run_session(url: str, backend_name: str, window: int, sink: io.TextIOBase,
         stamp = Stamp()
         age = Age(source, stamp)
         stages = [stamp, *stages, age]
-    pipeline = Pipeline(source, stages, latency_window=window)
+    pipeline = Pipeline(source, stages, latency_window=window, split_front=split_front)
     cpu0, wall0 = time.process_time(), time.perf_counter()
     summary = pipeline.run()
-    return pipeline, summary, time.perf_counter() - wall0, time.process_time() - cpu0, age, backend
+    wall_s, cpu_s = time.perf_counter() - wall0, time.process_time() - cpu0
+    front = pipeline.front_process
+    return pipeline, summary, wall_s, cpu_s + (front.cpu_s or 0.0 if front is not None else 0.0), age, backend
+
+
+def replay_runs(url: str, backend_name: str, sink: io.TextIOBase, runs: int,
+                split_front: bool = True) -> tuple[list[float], Any, Any]:
+    """`runs` full-speed replays of `url`, each with freshly built stages: wall and CPU seconds of each
+    (sorted by wall time), the median run's pipeline and output backend."""
+    results = []
+    for _ in range(runs):
+        pipeline, _, wall_s, cpu_s, _, backend = run_session(url, backend_name, 16, sink, split_front=split_front)
+        results.append((wall_s, cpu_s, pipeline, backend))
+    results.sort(key=lambda r: r[0])
+    median = results[len(results) // 2]
+    return [r[0] for r in results], median, [r[1] for r in results]
 
 
 def decode_only_ms(session_path: Path, passes: int = 3) -> tuple[list[float], list[float]]:
@@ -184,10 +205,14 @@ def main() -> int:
     parser.add_argument("--backend", choices=("log", "record"), default="log", help="output backend (default log)")
     parser.add_argument("--profile-top", type=int, default=0, metavar="N",
                         help="also profile a full-speed run and print the N costliest functions")
+    parser.add_argument("--replay-runs", type=int, default=3, metavar="N",
+                        help="full-speed replays to take the median of (default 3)")
     parser.add_argument("--json", action="store_true", help="end with one JSON object")
     args = parser.parse_args()
     if not args.duration_s > 0:
         parser.error("--duration-s must be more than 0")
+    if args.replay_runs < 1:
+        parser.error("--replay-runs must be at least 1")
 
     with tempfile.TemporaryDirectory(prefix="bodypad-latency-") as tmp, open(os.devnull, "w") as sink:
         session = Path(tmp) / "input.bpr"
@@ -208,15 +233,19 @@ def main() -> int:
 
         decode_wall, decode_thread = decode_only_ms(session)
         decode, decode_cpu = percentile_summary(decode_wall), percentile_summary(decode_thread)
-        fast, _, fast_wall_s, fast_cpu_s, _, fast_out = run_session(f"replay://{session}?speed=max", args.backend,
-                                                                    16, sink)
+        fast_walls, (fast_wall_s, fast_cpu_s, fast, fast_out), _ = replay_runs(
+            f"replay://{session}?speed=max", args.backend, sink, args.replay_runs)
         replay_x = span_s / fast_wall_s
         tick_ms = fast.source.tick_s * 1000.0
+        split = fast.front_process is not None
+        one_walls, (one_wall_s, one_cpu_s, _, one_out), _ = replay_runs(
+            f"replay://{session}?speed=max", args.backend, sink, args.replay_runs, split_front=False)
         per_chunk, _, chunk_wall_s, chunk_cpu_s, _, chunk_out = run_session(
             f"replay://{session}?speed=max&tick_ms=0", args.backend, 16, sink)
-        same_events = None
+        same_events = same_split = None
         if args.backend == "record":
             same_events = press_release(fast_out) == press_release(chunk_out)
+            same_split = fast_out.calls == one_out.calls
         if args.profile_top > 0:
             profile_session(f"replay://{session}?speed=max", args.backend, sink, args.profile_top)
 
@@ -238,9 +267,14 @@ def main() -> int:
     print_table(["step", "count", "p50_ms", "p99_ms", "max_ms", "mean_ms"], rows)
     cpu_frac = cpu_s / wall_s
     print(f"CPU: {cpu_s:.2f} s over {wall_s:.2f} s wall = {cpu_frac:.3f} of one core")
-    print(f"throughput (replay speed=max, same session, a pose per {tick_ms:g} ms): {span_s:.1f} s in "
-          f"{fast_wall_s:.2f} s wall = {replay_x:.1f}x real time ({fast.ticks} ticks, {fast_cpu_s:.2f} s CPU: "
-          f"{span_s / fast_cpu_s:.1f}x real time per CPU second)")
+    where = "reading, decoding and fusion in a second process" if split else "one process (no second CPU here)"
+    print(f"throughput (replay speed=max, same session, a pose per {tick_ms:g} ms, {where}; median of "
+          f"{len(fast_walls)} runs): {span_s:.1f} s in {fast_wall_s:.2f} s wall = {replay_x:.1f}x real time "
+          f"(runs: {', '.join(f'{span_s / w:.1f}x' for w in fast_walls)}; {fast.ticks} ticks, {fast_cpu_s:.2f} s CPU "
+          f"in both processes: {span_s / fast_cpu_s:.1f}x real time per CPU second)")
+    print(f"  in one process: {one_wall_s:.2f} s wall = {span_s / one_wall_s:.1f}x real time (median of "
+          f"{len(one_walls)}; {span_s / one_cpu_s:.1f}x per CPU second)"
+          + ("" if same_split is None else f"; the same output calls as split: {same_split}"))
     print(f"  with tick_ms=0 (a pose per recorded chunk): {chunk_wall_s:.2f} s wall = {span_s / chunk_wall_s:.1f}x "
           f"real time ({per_chunk.ticks} ticks, {span_s / chunk_cpu_s:.1f}x per CPU second)"
           + ("" if same_events is None else f"; same presses and releases as at tick_ms={tick_ms:g}: {same_events}"))
@@ -262,7 +296,11 @@ def main() -> int:
             "replay_x_realtime_per_cpu_s": round(span_s / fast_cpu_s, 2), "replay_tick_ms": tick_ms,
             "replay_per_chunk_x_realtime": round(span_s / chunk_wall_s, 2),
             "replay_per_chunk_x_realtime_per_cpu_s": round(span_s / chunk_cpu_s, 2),
-            "replay_same_events": same_events,
+            "replay_same_events": same_events, "replay_front_process": split,
+            "replay_runs_x_realtime": [round(span_s / w, 2) for w in fast_walls],
+            "replay_one_process_x_realtime": round(span_s / one_wall_s, 2),
+            "replay_one_process_x_realtime_per_cpu_s": round(span_s / one_cpu_s, 2),
+            "replay_one_process_same_calls": same_split,
             "stages_cpu_p50_ms": stages_cpu["p50_ms"], "stages_cpu_p99_ms": stages_cpu["p99_ms"],
             "stage_p50_ms": {k: v["p50_ms"] for k, v in steps.items() if k not in ("decode", "tick", "stamp", "age")},
             "stage_p99_ms": {k: v["p99_ms"] for k, v in steps.items() if k not in ("decode", "tick", "stamp", "age")},

@@ -56,8 +56,8 @@ def test_the_split_run_sends_and_reports_what_one_process_does(session):
     inline, inline_summary, inline_out = _run(f"replay://{session}?speed=max", False)
     split, split_summary, split_out = _run(f"replay://{session}?speed=max", True,
                                            on_status=statuses.append, status_interval_s=0.0)
-    front = split._front
-    assert inline._front is None and front is not None and front.exit_status == 0 and front.cpu_s > 0
+    front = split.front_process
+    assert inline.front_process is None and front is not None and front.exit_status == 0 and front.cpu_s > 0
     assert split_summary.reason == inline_summary.reason == "end of stream"
     assert split_out.calls == inline_out.calls and len(split_out.calls) > 10
     assert _comparable(split_summary) == _comparable(inline_summary)
@@ -79,7 +79,7 @@ def test_a_paced_replay_a_recorder_or_a_tick_per_chunk_stays_in_one_process(sess
                          (f"replay://{session}?speed=max&end_s=1",
                           {"recorder": SessionWriter(tmp_path / "again.bpr", {})})):
         pipeline, summary, _ = _run(url, True, **options)
-        assert pipeline._front is None and summary.reason == "end of stream"
+        assert pipeline.front_process is None and summary.reason == "end of stream"
 
 
 def test_stop_and_duration_end_an_endless_split_replay_and_release_everything(session):
@@ -103,11 +103,11 @@ def test_stop_and_duration_end_an_endless_split_replay_and_release_everything(se
     summary = pipeline.run()
     thread.join()
     assert summary.reason == "stopped" and pipeline.ticks > 100
-    assert pipeline._front.exit_status == -9  # killed: it would have looped forever
+    assert pipeline.front_process.exit_status == -9  # killed: it would have looped forever
     assert summary.status["stages"]["output"]["held"] == []
     assert summary.status["transport"]["connected"] is False
     pipeline, summary, _ = _run(f"replay://{session}?speed=max&loop=true", True, duration_s=0.4)
-    assert summary.reason == "duration" and pipeline._front.exit_status == -9 and pipeline.ticks > 50
+    assert summary.reason == "duration" and pipeline.front_process.exit_status == -9 and pipeline.ticks > 50
 
 
 class FailingFusion(FusionStage):
@@ -131,7 +131,7 @@ def test_an_error_in_the_front_process_is_raised_here_and_everything_closes(sess
     pipeline = Pipeline(source, stages, split_front=True)
     with pytest.raises(RecordingError, match="record 812 is damaged"):
         pipeline.run()
-    assert pipeline._front.exit_status == 1 and pipeline.ticks == 127  # the ticks the two reads before it completed
+    assert pipeline.front_process.exit_status == 1 and pipeline.ticks == 127  # the ticks the two reads before it completed
     assert stages[-1].status()["held"] == []
 
 
@@ -156,7 +156,7 @@ def test_an_error_in_a_later_stage_stops_the_front_process(session):
     pipeline = Pipeline(source, [*stages[:-1], Failing(), stages[-1]], split_front=True)
     with pytest.raises(RuntimeError, match="a later stage failed"):
         pipeline.run()
-    assert pipeline._front.exit_status == -9 and stages[-1].status()["held"] == []
+    assert pipeline.front_process.exit_status == -9 and stages[-1].status()["held"] == []
 
 
 def test_a_front_process_that_dies_is_a_one_line_error(session):
@@ -168,7 +168,7 @@ def test_a_front_process_that_dies_is_a_one_line_error(session):
 
         def process(self, value):
             if pipeline.ticks == 100:
-                os.kill(pipeline._front.pid, 9)
+                os.kill(pipeline.front_process.pid, 9)
             return value
 
         def close(self):

@@ -216,6 +216,11 @@ class Pipeline:
         self._requesters: list[Any] = [s for s in self.stages if callable(getattr(s, "take_requests", None))]
         self._request_handlers: list[Any] = [s for s in self.stages if callable(getattr(s, "handle_request", None))]
 
+    @property
+    def front_process(self) -> Any:
+        """The `bodypad.front_process.FrontProcess` of the last run, or None when it ran in one process."""
+        return self._front
+
     def stop(self, reason: str = "stopped") -> None:
         """Ask the loop to end after the current tick. Safe from signal handlers and other threads."""
         self._stop_reason = reason
