@@ -287,6 +287,36 @@ def test_update_many_leaves_the_state_streaming_leaves(name, mounted):
             counters
 
 
+def _start_ups():
+    """Start-ups that change the filter or the phase mid-run: (name, t, acc, gyr, health)."""
+    t, acc, gyr, _, _ = still_then_moving(seconds_still=3.0, seconds_moving=2.0, bias=np.radians([8.0, -5.0, 3.0]))
+    yield "large bias: the filter restarts at the still moment", t, acc, gyr, None
+    t, acc, gyr, _, _ = synth(lambda tk: wobble(tk), 6.5)
+    still = slice(int(3.2 * RATE), len(t))  # motion, then still only after the start-up timed out
+    gyr, acc = gyr.copy(), acc.copy()
+    gyr[still] = BIAS + np.random.default_rng(3).normal(0.0, 0.003, gyr[still].shape)
+    acc[still] = acc[still.start] + np.random.default_rng(4).normal(0.0, 0.01, acc[still].shape)
+    yield "never still, then still: times out, seeds the bias later", t, acc, gyr, HealthParams(startup_timeout_s=3.0)
+
+
+@pytest.mark.parametrize("name", sorted(FILTERS))
+def test_update_many_through_start_up_leaves_the_state_streaming_leaves(name):
+    for what, t, acc, gyr, health in _start_ups():
+        streamed = SensorFusion(SensorSpec(RATE), name, health=health)
+        each = np.empty((len(t), 4))
+        for i in range(len(t)):
+            streamed.update(float(t[i]), acc[i].tolist(), gyr[i].tolist())
+            each[i] = streamed.quat
+        for cuts in ([0, len(t)], [0, 5, 390, 399, 401, 600, 1040, len(t)]):
+            batched = SensorFusion(SensorSpec(RATE), name, health=health)
+            quats = np.concatenate([batched.update_many(t[a:b], acc[a:b], gyr[a:b])
+                                    for a, b in zip(cuts[:-1], cuts[1:], strict=True)])
+            np.testing.assert_array_equal(quats, each, err_msg=what)
+            assert batched.get_state()["front"] == streamed.get_state()["front"], what
+            assert batched.status == streamed.status, what
+    assert streamed.status.bias_source != "none" and H.NO_STILL_START not in streamed.status.flags
+
+
 def test_spec_from_hello_uses_the_announced_ranges():
     from bodypad.protocol.packets import Hello
 

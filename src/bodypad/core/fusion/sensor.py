@@ -311,9 +311,11 @@ class SensorFusion:
             self._still_done(n, s)
             self._blk_n = 0
 
-    def _still_many(self, t_s: NDArray[np.float64], gyr: NDArray[np.float64], acc: NDArray[np.float64]) -> None:
+    def _still_many(self, t_s: NDArray[np.float64], gyr: NDArray[np.float64], acc: NDArray[np.float64],
+                    until_done: bool = False) -> int:
         """`_still` for consecutive samples (mounted): the same blocks and still periods, walked only where
-        one can end.
+        one can end. With `until_done`, stops before the first sample that would complete a still period
+        (the state as after the sample before it); returns how many samples it took.
 
         A sample further than twice a threshold from the sample before it (gyroscope or accelerometer)
         starts a new block whatever came before: a sample that joined a block lies within the threshold
@@ -323,7 +325,7 @@ class SensorFusion:
         (it continues the block from before) and the last (it leaves the state) are always walked."""
         n_rows = t_s.shape[0]
         if n_rows == 0:
-            return
+            return 0
         dg, da = np.diff(gyr, axis=0), np.diff(acc, axis=0)
         margin = 4.0 * (1.0 + 1e-9)  # (2·threshold)², kept clear of rounding
         breaks = (np.einsum("ij,ij->i", dg, dg) > margin * self._gyr_dev2) | \
@@ -336,13 +338,19 @@ class SensorFusion:
             if k == 0 or k == last or tl[b - 1] - tl[a] >= self._still_min_s:
                 if k:
                     self._blk_n = 0  # a break: a new block starts here
-                self._still_run(tl[a:b], gyr[a:b].tolist(), acc[a:b].tolist())
+                taken = self._still_run(tl[a:b], gyr[a:b].tolist(), acc[a:b].tolist(), until_done)
+                if taken < b - a:
+                    return a + taken
+        return n_rows
 
-    def _still_run(self, t_s: list[float], gyr: list[list[float]], acc: list[list[float]]) -> None:
-        """`_still` for consecutive samples, the block kept in local variables: the same numbers."""
+    def _still_run(self, t_s: list[float], gyr: list[list[float]], acc: list[list[float]],
+                   until_done: bool = False) -> int:
+        """`_still` for consecutive samples (times increasing), the block kept in local variables: the same
+        numbers. `until_done`: see `_still_many`. Returns how many samples it took."""
         gyr_dev2, acc_dev2, still_min_s = self._gyr_dev2, self._acc_dev2, self._still_min_s
         n, t0 = self._blk_n, self._blk_t0
         s0, s1, s2, s3, s4, s5 = self._blk_sum
+        taken = len(t_s)
         for t, (gx, gy, gz), (ax, ay, az) in zip(t_s, gyr, acc, strict=True):
             if n:
                 k = 1.0 / n
@@ -359,6 +367,9 @@ class SensorFusion:
                 t0 = t
                 n = 1
                 continue
+            if until_done and t - t0 >= still_min_s:
+                taken = t_s.index(t)
+                break
             s0 += gx
             s1 += gy
             s2 += gz
@@ -371,6 +382,7 @@ class SensorFusion:
                 n = 0
         self._blk_n, self._blk_t0 = n, t0
         self._blk_sum = [s0, s1, s2, s3, s4, s5]
+        return taken
 
     def _still_done(self, n: int, s: list[float]) -> None:
         hp = self.health
@@ -413,10 +425,11 @@ class SensorFusion:
         """`update` over (N,) times and (N, 3) float arrays: the orientation after each sample (N, 4), and
         the same state as N calls of `update` leave.
 
-        A run of at least `BATCH_MIN` samples that needs none of the front-end's corrections (a running
-        sensor whose start-up bias is settled; values finite, in range and unsaturated; time steps
-        positive and within ``max_gap_s``; no repeated sample; every magnetometer value present when
-        used) goes to the filter's `update_batch` in one call; the samples around it one by one.
+        A run of at least `BATCH_MIN` samples that needs none of the front-end's corrections (values
+        finite, in range and unsaturated; time steps positive and within ``max_gap_s``; no repeated
+        sample; every magnetometer value present when used) goes to the filter's `update_batch` in one
+        call, during start-up up to the sample that completes a still period or times out; the samples
+        around it one by one.
         """
         n = t_s.shape[0]
         quats = np.empty((n, 4))
@@ -426,23 +439,26 @@ class SensorFusion:
                 if n - i >= BATCH_MIN else 0
             if clean >= BATCH_MIN:
                 j = i + clean
-                quats[i:j] = self._update_clean(t_s[i:j], acc_m_s2[i:j], gyr_rad_s[i:j],
-                                                None if mag_uT is None else mag_uT[i:j])
-            else:
-                j = min(n, i + BATCH_MIN)
-                tl, al, gl = t_s[i:j].tolist(), acc_m_s2[i:j].tolist(), gyr_rad_s[i:j].tolist()
-                ml = mag_uT[i:j].tolist() if mag_uT is not None else None
-                f = self.filter
-                for k in range(j - i):
-                    self.update(tl[k], al[k], gl[k], None if ml is None else ml[k])
-                    quats[i + k] = f.quat
+                taken = self._update_clean(quats[i:j], t_s[i:j], acc_m_s2[i:j], gyr_rad_s[i:j],
+                                           None if mag_uT is None else mag_uT[i:j])
+                i += taken
+                if taken == clean:
+                    continue
+            # where a batch cannot start or had to stop: the next samples one by one
+            j = min(n, i + BATCH_MIN)
+            tl, al, gl = t_s[i:j].tolist(), acc_m_s2[i:j].tolist(), gyr_rad_s[i:j].tolist()
+            ml = mag_uT[i:j].tolist() if mag_uT is not None else None
+            f = self.filter
+            for k in range(j - i):
+                self.update(tl[k], al[k], gl[k], None if ml is None else ml[k])
+                quats[i + k] = f.quat
             i = j
         return quats
 
     def _clean_prefix(self, t_s: NDArray[np.float64], acc: NDArray[np.float64], gyr: NDArray[np.float64],
                       mag: NDArray[np.float64] | None) -> int:
         """How many leading samples `update_many` may give the filter without the per-sample front-end."""
-        if self._phase is not H.Phase.RUNNING or self._bias_source == "none" or self._t_last is None:
+        if self._t_last is None:
             return 0
         amax, gmax = np.abs(acc).max(axis=1), np.abs(gyr).max(axis=1)
         steps = np.diff(t_s, prepend=self._t_last)
@@ -462,26 +478,40 @@ class SensorFusion:
         # NaN compares False everywhere above, so non-finite values and times are not ok
         return int(ok.argmin()) if not ok.all() else int(ok.shape[0])
 
-    def _update_clean(self, t_s: NDArray[np.float64], acc: NDArray[np.float64], gyr: NDArray[np.float64],
-                      mag: NDArray[np.float64] | None) -> NDArray[np.float64]:
-        """`update` for samples `_clean_prefix` admitted, in one filter call: orientations (N, 4)."""
-        n = t_s.shape[0]
-        c = self._counts
-        c["samples"] += n
-        dts = np.diff(t_s, prepend=self._t_last)
-        self._bad_t_run = 0
-        self._t_last = float(t_s[-1])
-        self._prev = tuple(acc[-1].tolist() + gyr[-1].tolist())
-        self._same_run = 0
-        self._stuck_now = False
+    def _update_clean(self, out: NDArray[np.float64], t_s: NDArray[np.float64], acc: NDArray[np.float64],
+                      gyr: NDArray[np.float64], mag: NDArray[np.float64] | None) -> int:
+        """`update` for samples `_clean_prefix` admitted, in one filter call, orientations into `out`; returns
+        how many it took. During start-up (or while the bias is unknown) that stops before the sample that
+        completes a still period (which may seed the bias or restart the filter) or times out the start."""
+        last_raw = (acc, gyr)  # the stuck check compares samples as they came
         m = self.mount
         if m is not None:
             acc, gyr = m.apply(acc), m.apply(gyr)
             if mag is not None:
                 mag = m.apply(mag)
-        self._still_many(t_s, gyr, acc)
+        n = t_s.shape[0]
+        if self._phase is H.Phase.RUNNING and self._bias_source != "none":
+            self._still_many(t_s, gyr, acc)
+        else:
+            if self._phase is _KEEP_STILL:
+                late = np.flatnonzero(t_s - self._t_first > self._startup_timeout_s)
+                n = int(late[0]) if late.size else n
+            n = self._still_many(t_s[:n], gyr[:n], acc[:n], until_done=True)
+            if n == 0:
+                return 0
+            t_s, acc, gyr = t_s[:n], acc[:n], gyr[:n]
+            mag = None if mag is None else mag[:n]
+        c = self._counts
+        c["samples"] += n
         c["used"] += n
-        return self.filter.update_batch(acc, gyr, mag if self._use_mag else None, dts)
+        dts = np.diff(t_s, prepend=self._t_last)
+        self._bad_t_run = 0
+        self._t_last = float(t_s[-1])
+        self._prev = tuple(last_raw[0][n - 1].tolist() + last_raw[1][n - 1].tolist())
+        self._same_run = 0
+        self._stuck_now = False
+        out[:n] = self.filter.update_batch(acc, gyr, mag if self._use_mag else None, dts)
+        return n
 
     def update_batch(
         self, t_s: ArrayLike, acc_m_s2: ArrayLike, gyr_rad_s: ArrayLike, mag_uT: ArrayLike | None = None
