@@ -131,7 +131,8 @@ def test_an_error_in_the_front_process_is_raised_here_and_everything_closes(sess
     pipeline = Pipeline(source, stages, split_front=True)
     with pytest.raises(RecordingError, match="record 812 is damaged"):
         pipeline.run()
-    assert pipeline.front_process.exit_status == 1 and pipeline.ticks == 127  # the ticks the two reads before it completed
+    # the ticks the two reads before it completed were posed
+    assert pipeline.front_process.exit_status == 1 and pipeline.ticks == 127
     assert stages[-1].status()["held"] == []
 
 

@@ -54,7 +54,13 @@ def clamp(x: float, lo: float, hi: float) -> float:
         raise ValueError(f"clamp needs lo <= hi, not [{lo}, {hi}]")
     if math.isnan(x):
         x = 0.0
-    return min(max(x, lo), hi)
+    return _limit(x, lo, hi)
+
+
+def _limit(x: float, lo: float, hi: float) -> float:
+    """``min(max(x, lo), hi)``, the same comparisons without the builtins' call overhead (curves run every tick)."""
+    x = lo if lo > x else x
+    return hi if hi < x else x
 
 
 def expo(x: float, amount: float, lo: float = -1.0, hi: float = 1.0) -> float:
@@ -96,8 +102,8 @@ class RateLimiter:
         if self.last is None:
             self.last = value
             return value
-        step = self.max_rate_per_s * max(dt_s, 0.0)
-        self.last = min(max(value, self.last - step), self.last + step)
+        step = self.max_rate_per_s * (0.0 if 0.0 > dt_s else dt_s)  # max(dt_s, 0.0)
+        self.last = _limit(value, self.last - step, self.last + step)
         return self.last
 
     def reset(self, start: float | None = None) -> None:
@@ -122,8 +128,31 @@ class AnalogCurve:
     invert: bool = False
 
     def __call__(self, value: float) -> float:
+        lo, hi = self.lo, self.hi
         if math.isnan(value):
-            return clamp(0.0, self.lo, self.hi)
+            return clamp(0.0, lo, hi)
+        width, amount = self.deadzone, self.expo
+        if width < 0 or not 0.0 <= amount <= 1.0 or lo > hi:
+            return self._steps(value)  # raises the step's ValueError
+        # The steps of `_steps`, written out (an analog rule runs this every tick): the same operations.
+        x = value - self.center
+        if self.invert:
+            x = -x
+        if x > width:
+            x = x - width
+        elif x < -width:
+            x = x + width
+        else:
+            x = 0.0
+        y = x * self.gain
+        if amount != 0.0:
+            y = expo(y, amount, lo, hi)
+        if math.isnan(y):
+            y = 0.0
+        return _limit(y, lo, hi)
+
+    def _steps(self, value: float) -> float:
+        """The curve as the composition of the step functions, in the documented order (module docstring)."""
         x = value - self.center
         if self.invert:
             x = invert(x)

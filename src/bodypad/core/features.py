@@ -72,6 +72,19 @@ def _fresh_index(segment: str) -> int:
     return _S[_RIGID_WITH.get(segment, segment)]
 
 
+class _HandNames(NamedTuple):
+    """The names of one hand's features (``left_hand.raised`` ...), in catalogue order."""
+
+    height_above_head_m: str
+    height_above_shoulder_m: str
+    raised: str
+    elevation_deg: str
+    forward_reach_m: str
+    swipe_velocity_m_s: str
+    swipe_left: str
+    swipe_right: str
+
+
 class _Side(NamedTuple):
     """What the features of one side read: segment indices (for freshness), joint indices, feature names."""
 
@@ -86,9 +99,7 @@ class _Side(NamedTuple):
     hip: int
     knee: int
     ankle: int
-    #: The hand's features in catalogue order: height above head and shoulder, raised, elevation,
-    #: forward reach, swipe velocity, swipe left, swipe right.
-    hand: tuple[str, ...]
+    hand: _HandNames
     step: str
     stance: str
 
@@ -104,8 +115,7 @@ def _side(side: str) -> _Side:
     return _Side(
         seg("clavicle"), seg("upper_arm"), seg("forearm"), seg("thigh"), seg("shin"),
         joint("shoulder"), joint("elbow"), joint("wrist"), joint("hip"), joint("knee"), joint("ankle"),
-        tuple(f"{h}.{f}" for f in ("height_above_head_m", "height_above_shoulder_m", "raised", "elevation_deg",
-                                   "forward_reach_m", "swipe_velocity_m_s", "swipe_left", "swipe_right")),
+        _HandNames(*(f"{h}.{f}" for f in _HandNames._fields)),
         f"{side}_leg.step", f"{side}_leg.stance")
 
 
@@ -231,15 +241,21 @@ def heading_deg(q: Vector) -> float:
 
 
 # The geometry below works on plain floats: for one 3-vector or quaternion per call, math on floats
-# is several times faster than numpy's per-call overhead, and gives the same IEEE results.
-def _matrix(q: Vector) -> tuple[tuple[float, float, float], ...]:
-    """Rotation matrix rows of one quaternion (w, x, y, z): `bodypad.core.quat.to_matrix`, on plain floats."""
+# is several times faster than numpy's per-call overhead, and gives the same IEEE results. Each function
+# computes only the entries of the rotation matrix (`bodypad.core.quat.to_matrix`) that it reads.
+def _lean(q: Vector) -> tuple[float, float, float, float, float]:
+    """`lean_deg` of the chest, and the cosine and sine of its heading (the heading frame's forward)."""
+    h = heading_deg(q)
     w, x, y, z = q
     n2 = w * w + x * x + y * y + z * z
     s = 2.0 / n2 if n2 > 0.0 else float("nan")
-    return ((1 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)),
-            (s * (x * y + w * z), 1 - s * (x * x + z * z), s * (y * z - w * x)),
-            (s * (x * z - w * y), s * (y * z + w * x), 1 - s * (x * x + y * y)))
+    # the up axis R·z, the matrix's last column
+    up_x, up_y, up_z = s * (x * z + w * y), s * (y * z - w * x), 1 - s * (x * x + y * y)
+    hr = math.radians(h)
+    cos_h, sin_h = math.cos(hr), math.sin(hr)
+    u_f = up_x * cos_h + up_y * sin_h  # along forward (cos h, sin h, 0)
+    u_l = up_x * -sin_h + up_y * cos_h  # along left (-sin h, cos h, 0)
+    return math.degrees(math.atan2(-u_l, up_z)), math.degrees(math.atan2(u_f, up_z)), h, cos_h, sin_h
 
 
 def _relative(q_a: Vector, q_b: Vector) -> tuple[float, float, float, float]:
@@ -253,25 +269,30 @@ def _relative(q_a: Vector, q_b: Vector) -> tuple[float, float, float, float]:
 
 def lean_deg(q_chest: Vector) -> tuple[float, float, float]:
     """``(roll, pitch, heading)`` of the chest, degrees: roll right +, pitch forward +, heading left +."""
-    h = heading_deg(q_chest)
-    m = _matrix(q_chest)
-    up = (m[0][2], m[1][2], m[2][2])
-    hr = math.radians(h)
-    f = (math.cos(hr), math.sin(hr))
-    left = (-math.sin(hr), math.cos(hr))
-    u_f = up[0] * f[0] + up[1] * f[1]
-    u_l = up[0] * left[0] + up[1] * left[1]
-    return math.degrees(math.atan2(-u_l, up[2])), math.degrees(math.atan2(u_f, up[2])), h
+    roll, pitch, h, _, _ = _lean(q_chest)
+    return roll, pitch, h
 
 
 def zyx_deg(q: Vector) -> tuple[float, float, float]:
     """Intrinsic z-y-x angles ``(yaw, pitch, roll)`` in degrees of ``R = Rz(yaw)·Ry(p)·Rx(roll)``,
     with pitch reported positive looking down: the rotation about +y that takes forward (x) down."""
-    m = _matrix(q)
-    yaw = math.atan2(m[1][0], m[0][0])
-    pitch = math.asin(max(-1.0, min(1.0, -m[2][0])))
-    roll = math.atan2(m[2][1], m[2][2])
+    w, x, y, z = q
+    n2 = w * w + x * x + y * y + z * z
+    s = 2.0 / n2 if n2 > 0.0 else float("nan")
+    # the matrix's first column and last row
+    m00, m10, m20 = 1 - s * (y * y + z * z), s * (x * y + w * z), s * (x * z - w * y)
+    m21, m22 = s * (y * z + w * x), 1 - s * (x * x + y * y)
+    yaw = math.atan2(m10, m00)
+    pitch = math.asin(_unit(-m20))
+    roll = math.atan2(m21, m22)
     return math.degrees(yaw), math.degrees(pitch), math.degrees(roll)
+
+
+def _unit(c: float) -> float:
+    """`c` limited to [-1, 1] (for asin, acos): ``max(-1.0, min(1.0, c))``, the same comparisons without the
+    builtins' call overhead."""
+    c = c if c < 1.0 else 1.0
+    return c if c > -1.0 else -1.0
 
 
 def _diff(a: Vector, b: Vector) -> tuple[float, float, float]:
@@ -286,19 +307,37 @@ def _norm(a: Vector) -> float:
 
 def _angle_deg(a: Vector, b: Vector) -> float:
     """Angle between two vectors, degrees, in [0, 180] (0 for a zero vector)."""
-    na, nb = _norm(a), _norm(b)
+    ax, ay, az = a
+    bx, by, bz = b
+    na = math.sqrt(ax * ax + ay * ay + az * az)  # _norm(a), _norm(b)
+    nb = math.sqrt(bx * bx + by * by + bz * bz)
     if na < 1e-9 or nb < 1e-9:
         return 0.0
-    dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-    return math.degrees(math.acos(max(-1.0, min(1.0, dot / (na * nb)))))
+    dot = ax * bx + ay * by + az * bz
+    return math.degrees(math.acos(_unit(dot / (na * nb))))
 
 
-def _circular_mean_deg(angles: Iterable[float]) -> float:
-    values = [math.radians(a) for a in angles]
-    return math.degrees(math.atan2(sum(math.sin(v) for v in values), sum(math.cos(v) for v in values)))
+def _bend_deg(a: Vector, b: Vector, c: Vector) -> float:
+    """How far the chain of points a -> b -> c bends at b: the angle between b - a and c - b, degrees."""
+    return _angle_deg((b[0] - a[0], b[1] - a[1], b[2] - a[2]), (c[0] - b[0], c[1] - b[1], c[2] - b[2]))
+
+
+def _mean_heading_deg(quats: Sequence[Vector], indices: Iterable[int]) -> float:
+    """The circular mean of the headings (`heading_deg`) of ``quats[i]`` for i in `indices`, degrees."""
+    sin_sum = cos_sum = 0.0
+    for i in indices:
+        r = math.radians(heading_deg(quats[i]))
+        sin_sum += math.sin(r)
+        cos_sum += math.cos(r)
+    return math.degrees(math.atan2(sin_sum, cos_sum))
 
 
 # --------------------------------------------------------------------------------------- features
+#: ``_tuple_new(FeatureValue, (value, fresh))`` is what ``FeatureValue(value, fresh)`` runs, without the call
+#: of the named tuple's Python-level ``__new__`` (a frame holds some 35 of them, every tick).
+_tuple_new = tuple.__new__
+
+
 def compute_features(pose: Pose, state: FeatureState | None = None,
                      params: FeatureParams | None = None) -> tuple[dict[str, FeatureValue], FeatureState]:
     """Every catalogue feature for `pose`, and the state for the next tick (module docstring)."""
@@ -315,86 +354,93 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
 
     # torso ---------------------------------------------------------------------------------
     chest_ok = ok[_CHEST]
-    roll, pitch, chest_heading = lean_deg(quat[_CHEST])
+    # the chest's heading frame: forward (cos h, sin h, 0), the user's right (sin h, -cos h, 0)
+    roll, pitch, chest_heading, cos_h, sin_h = _lean(quat[_CHEST])
     # the pelvis heading from the sensed pelvis segments, else from the sensed thighs
     pelvis_from = [i for i in _PELVIS if ok[i]] or [i for i in _THIGHS if ok[i]]
     twist_ok = chest_ok and bool(pelvis_from)
     if not pelvis_from:  # nothing sensed: use what the pose has, marked stale
-        pelvis_from = list(_PELVIS)
-    pelvis_heading = _circular_mean_deg([heading_deg(quat[i]) for i in pelvis_from])
+        pelvis_from = _PELVIS
+    pelvis_heading = _mean_heading_deg(quat, pelvis_from)
     twist = wrap_deg(chest_heading - pelvis_heading)
-    rate_z = float(np.asarray(pose.segment_rate_rad_s, dtype=np.float64)[_CHEST, 2])
+    rate_z = np.asarray(pose.segment_rate_rad_s, dtype=np.float64).item(_CHEST, 2)
 
     # head ----------------------------------------------------------------------------------
     head_ok = ok[_HEAD] and chest_ok
     yaw, hpitch, hroll = zyx_deg(_relative(quat[_CHEST], quat[_HEAD]))
 
     out: dict[str, FeatureValue] = {  # filled in catalogue order
-        "torso.lean_roll_deg": FeatureValue(roll - n.lean_roll_deg, chest_ok),
-        "torso.lean_pitch_deg": FeatureValue(pitch - n.lean_pitch_deg, chest_ok),
-        "torso.twist_deg": FeatureValue(wrap_deg(twist - n.twist_deg), twist_ok),
-        "torso.turn_rate_deg_s": FeatureValue(math.degrees(rate_z), chest_ok),
-        "head.yaw_deg": FeatureValue(wrap_deg(yaw - n.head_yaw_deg), head_ok),
-        "head.pitch_deg": FeatureValue(hpitch - n.head_pitch_deg, head_ok),
-        "head.roll_deg": FeatureValue(wrap_deg(hroll - n.head_roll_deg), head_ok),
+        "torso.lean_roll_deg": _tuple_new(FeatureValue, (roll - n.lean_roll_deg, chest_ok)),
+        "torso.lean_pitch_deg": _tuple_new(FeatureValue, (pitch - n.lean_pitch_deg, chest_ok)),
+        "torso.twist_deg": _tuple_new(FeatureValue, (wrap_deg(twist - n.twist_deg), twist_ok)),
+        "torso.turn_rate_deg_s": _tuple_new(FeatureValue, (math.degrees(rate_z), chest_ok)),
+        "head.yaw_deg": _tuple_new(FeatureValue, (wrap_deg(yaw - n.head_yaw_deg), head_ok)),
+        "head.pitch_deg": _tuple_new(FeatureValue, (hpitch - n.head_pitch_deg, head_ok)),
+        "head.roll_deg": _tuple_new(FeatureValue, (wrap_deg(hroll - n.head_roll_deg), head_ok)),
     }
 
     # hands ---------------------------------------------------------------------------------
-    hr = math.radians(chest_heading)
-    cos_h, sin_h = math.cos(hr), math.sin(hr)  # forward (cos h, sin h, 0), the user's right (sin h, -cos h, 0)
-    dt = None if state.t_s is None else pose.t_s - state.t_s
+    t_s = pose.t_s
+    dt = None if state.t_s is None else t_s - state.t_s
     head_z = joint[_J_HEAD][2]
     chest_x, chest_y, _ = joint[_J_CHEST]
     hands: list[HandState] = []
     for s, prev in ((_LEFT, state.left), (_RIGHT, state.right)):
         arm_ok = chest_ok and ok[s.clavicle] and ok[s.upper_arm] and ok[s.forearm]
-        wrist, shoulder = joint[s.wrist], joint[s.shoulder]
+        wrist, shoulder, elbow = joint[s.wrist], joint[s.shoulder], joint[s.elbow]
         above_head = wrist[2] - head_z
         above_ok = arm_ok and ok[_HEAD]
         raised = above_head >= (p.raised_release_m if prev.raised else p.raised_above_head_m)
         height = wrist[2] - shoulder[2]
         reach = (wrist[0] - shoulder[0]) * cos_h + (wrist[1] - shoulder[1]) * sin_h  # along forward, m
         lateral = (wrist[0] - chest_x) * sin_h - (wrist[1] - chest_y) * cos_h  # from the chest, along right, m
-        hand, count_left, count_right = _swipe(prev, lateral, height, reach, arm_ok, pose.t_s, dt, p,
+        hand, count_left, count_right = _swipe(prev, lateral, height, reach, arm_ok, t_s, dt, p,
                                                raised if above_ok else prev.raised)
         hands.append(hand)
-        out.update(zip(s.hand, (
-            FeatureValue(above_head, above_ok),
-            FeatureValue(height, arm_ok),
-            FeatureValue(raised, above_ok),
-            FeatureValue(_angle_deg(_diff(joint[s.elbow], shoulder), _DOWN), arm_ok),
-            FeatureValue(reach, arm_ok),
-            FeatureValue(hand.velocity_m_s, arm_ok),
-            FeatureValue(count_left, arm_ok),
-            FeatureValue(count_right, arm_ok),
-        ), strict=True))
+        elevation = _angle_deg((elbow[0] - shoulder[0], elbow[1] - shoulder[1], elbow[2] - shoulder[2]), _DOWN)
+        names = s.hand
+        out[names.height_above_head_m] = _tuple_new(FeatureValue, (above_head, above_ok))
+        out[names.height_above_shoulder_m] = _tuple_new(FeatureValue, (height, arm_ok))
+        out[names.raised] = _tuple_new(FeatureValue, (raised, above_ok))
+        out[names.elevation_deg] = _tuple_new(FeatureValue, (elevation, arm_ok))
+        out[names.forward_reach_m] = _tuple_new(FeatureValue, (reach, arm_ok))
+        out[names.swipe_velocity_m_s] = _tuple_new(FeatureValue, (hand.velocity_m_s, arm_ok))
+        out[names.swipe_left] = _tuple_new(FeatureValue, (count_left, arm_ok))
+        out[names.swipe_right] = _tuple_new(FeatureValue, (count_right, arm_ok))
     both_arms = (chest_ok and ok[_LEFT.upper_arm] and ok[_LEFT.forearm]
                  and ok[_RIGHT.upper_arm] and ok[_RIGHT.forearm])
     distance = _norm(_diff(joint[_LEFT.wrist], joint[_RIGHT.wrist]))
-    out["hands.distance_m"] = FeatureValue(distance, both_arms)
+    out["hands.distance_m"] = _tuple_new(FeatureValue, (distance, both_arms))
 
     # legs and gait -------------------------------------------------------------------------
     gait = pose.gait
     legs_ok = ok[_LEFT.thigh] and ok[_LEFT.shin] and ok[_RIGHT.thigh] and ok[_RIGHT.shin]
-    # Steps from foot or trunk sensors (`GaitState.source`) are as good as those sensors' data.
-    by_sensors = gait is not None and gait.source != "legs"
-    for s, leg in ((_LEFT, None if gait is None else gait.left), (_RIGHT, None if gait is None else gait.right)):
-        leg_ok = leg is not None and (gait.sensors_fresh if by_sensors else ok[s.thigh] and ok[s.shin])
-        out[s.step] = FeatureValue(len(leg.heel_strikes_s) if leg is not None else 0, leg_ok)
-        out[s.stance] = FeatureValue(leg is not None and leg.phase == "stance", leg_ok)
-    gait_ok = gait is not None and (gait.sensors_fresh if by_sensors else legs_ok)
-    out["gait.walking"] = FeatureValue(bool(gait.walking) if gait is not None else False, gait_ok)
-    cadence = float(gait.cadence_steps_min) if gait is not None else 0.0
-    out["gait.cadence_steps_min"] = FeatureValue(cadence if math.isfinite(cadence) else 0.0, gait_ok)
-    knees = [_angle_deg(_diff(joint[s.knee], joint[s.hip]), _diff(joint[s.ankle], joint[s.knee]))
-             for s in (_LEFT, _RIGHT)]
-    out["body.crouch_deg"] = FeatureValue(min(knees), legs_ok)
+    if gait is None:
+        for s in (_LEFT, _RIGHT):
+            out[s.step] = _tuple_new(FeatureValue, (0, False))
+            out[s.stance] = _tuple_new(FeatureValue, (False, False))
+        out["gait.walking"] = _tuple_new(FeatureValue, (False, False))
+        out["gait.cadence_steps_min"] = _tuple_new(FeatureValue, (0.0, False))
+        gait_ok = False
+    else:
+        # Steps from foot or trunk sensors (`GaitState.source`) are as good as those sensors' data.
+        by_sensors = gait.source != "legs"
+        for s, leg in ((_LEFT, gait.left), (_RIGHT, gait.right)):
+            leg_ok = gait.sensors_fresh if by_sensors else ok[s.thigh] and ok[s.shin]
+            out[s.step] = _tuple_new(FeatureValue, (len(leg.heel_strikes_s), leg_ok))
+            out[s.stance] = _tuple_new(FeatureValue, (leg.phase == "stance", leg_ok))
+        gait_ok = gait.sensors_fresh if by_sensors else legs_ok
+        out["gait.walking"] = _tuple_new(FeatureValue, (bool(gait.walking), gait_ok))
+        cadence = float(gait.cadence_steps_min)
+        out["gait.cadence_steps_min"] = _tuple_new(FeatureValue, (cadence if math.isfinite(cadence) else 0.0, gait_ok))
+    crouch = min(_bend_deg(joint[_LEFT.hip], joint[_LEFT.knee], joint[_LEFT.ankle]),
+                 _bend_deg(joint[_RIGHT.hip], joint[_RIGHT.knee], joint[_RIGHT.ankle]))
+    out["body.crouch_deg"] = _tuple_new(FeatureValue, (crouch, legs_ok))
     airborne = gait is not None and gait.left.phase == "swing" and gait.right.phase == "swing"
-    out["body.airborne"] = FeatureValue(airborne, gait_ok)
+    out["body.airborne"] = _tuple_new(FeatureValue, (airborne, gait_ok))
 
     absolute = NeutralPosture(roll, pitch, twist, yaw, hpitch, hroll)
-    new_state = FeatureState(t_s=pose.t_s, neutral=n, last_absolute=absolute, left=hands[0], right=hands[1])
-    return out, new_state
+    return out, FeatureState(t_s, n, absolute, hands[0], hands[1])
 
 
 def _swipe(prev: HandState, lateral_m: float, height_m: float, reach_m: float, ok: bool, t_s: float,
@@ -418,7 +464,7 @@ def _swipe(prev: HandState, lateral_m: float, height_m: float, reach_m: float, o
     last_dir, last_t = prev.last_swipe_dir, prev.last_swipe_t_s
     left = right = 0
     if stroke_dir != 0:
-        peak = max(peak, speed)
+        peak = speed if speed > peak else peak  # max(peak, speed)
         travel = (lateral_m - start) * stroke_dir
         level = abs(height_m - start_z) <= p.swipe_max_rise_ratio * travel
         in_front = reach_m >= p.swipe_min_reach_m

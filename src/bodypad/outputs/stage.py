@@ -61,7 +61,9 @@ class StallWatchdog:
         self.timeout_s = timeout_s
         self._on_stall = on_stall
         self._clock = clock
-        self._cond = threading.Condition()
+        #: The condition's lock, held directly where nothing waits (`feed`, every tick).
+        self._lock = threading.RLock()
+        self._cond = threading.Condition(self._lock)
         self._last_feed: float | None = None
         self._stalled = False
         self._stopping = False
@@ -82,7 +84,7 @@ class StallWatchdog:
 
     def feed(self) -> bool:
         """A tick was processed. Returns True when this ends a stall (the first tick after one)."""
-        with self._cond:
+        with self._lock:
             first = self._last_feed is None
             self._last_feed = self._clock()
             resumed = self._stalled
@@ -224,10 +226,10 @@ class OutputStage:
     def process(self, value: Any) -> Sequence[InputEvent]:
         """Apply one tick's events (a sequence, or one event), each to its backend, and sync; returns them."""
         events: Sequence[InputEvent]
-        if isinstance(value, EVENT_TYPES):
-            events = (value,)  # type: ignore[assignment]
-        elif isinstance(value, list | tuple):
+        if isinstance(value, (list, tuple)):  # the usual case first: no event type is a list or a tuple
             events = value
+        elif isinstance(value, EVENT_TYPES):
+            events = (value,)  # type: ignore[assignment]
         else:
             raise TypeError(f"{self.name}: expected a list of input events from the previous stage, "
                             f"got {type(value).__name__}")
@@ -239,7 +241,7 @@ class OutputStage:
                     self.watchdog.start()
                 if self.watchdog.feed():
                     log.info("%s: ticks resumed after a stall", self.name)
-            routed = [(self._route(event), event) for event in events]
+            routed = [(self._route(event), event) for event in events] if events else []
             if self._suspended:
                 self._restore(routed)
             for names, event in routed:

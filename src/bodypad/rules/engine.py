@@ -70,6 +70,8 @@ class Engine:
         self._reads = tuple(dict.fromkeys(read for handler in self.handlers for read in handler.reads))
         self._read_names = frozenset(name for name, _ in self._reads)
         self._shared_reads = len(self._read_names) == len(self._reads)
+        #: Whether some rule runs in given layers only (else every rule is enabled while not paused).
+        self._layered = any(handler.rule.layers is not None for handler in self.handlers)
         self.layer = profile.layers[0]
         self.paused = False
         self.offsets: dict[str, float] = dict(offsets or {})
@@ -87,13 +89,15 @@ class Engine:
         self.t_s = t_s
         self._frame = features
         view = _recentered(features, self.offsets, self._read_names) if self.offsets else features
-        shared, paused = self._shared_reads, self.paused  # no rule changes them (commands run after the rules)
+        shared = self._shared_reads
+        # every rule is enabled when not paused and in every layer: ask only otherwise (no rule changes the
+        # layer or the pause: commands run after the rules)
+        check = self.paused or self._layered
         values, stale = read_values(view, self._reads) if shared else ({}, ())
         events: list[InputEvent] = []
         commands: list[Control] = []
         for handler in self.handlers:
-            # every rule is enabled when not paused and in every layer: ask only otherwise
-            if (paused or handler.rule.layers is not None) and not self._enabled(handler):
+            if check and not self._enabled(handler):
                 continue
             if not shared:
                 produced = handler.update(view, t_s)

@@ -36,7 +36,7 @@ import math
 from typing import Any
 
 from bodypad.core.curves import RateLimiter
-from bodypad.core.feature_catalog import FEATURES
+from bodypad.core.feature_catalog import BOOL, EVENT, FEATURES, NUMBER
 from bodypad.events import InputEvent, MouseMove, Neutral, Press, Release, SetAxis, Tap
 from bodypad.rules.conditions import CompiledCondition
 from bodypad.rules.frame import FeatureFrame, read_feature
@@ -62,8 +62,24 @@ def read_values(frame: FeatureFrame, reads: tuple[tuple[str, str], ...]) -> tupl
     and the names of the unusable ones, in `reads` order."""
     values: dict[str, Any] = {}
     stale: list[str] | None = None  # a list only when something is stale (rarely)
+    get = frame.get
     for name, kind in reads:
-        value, ok = read_feature(frame, name, kind)
+        # The usual entries are read here as `read_feature` reads them (it runs for every read, every tick):
+        # a pair that is not fresh, a finite float read as a number, a bool read as a bool, a count read as
+        # an event. Anything else (a missing feature, another value) goes to `read_feature`.
+        try:
+            value, fresh = get(name)
+        except (TypeError, ValueError):
+            value, ok = read_feature(frame, name, kind)
+        else:
+            cls = type(value)
+            if not fresh:
+                ok = False
+            elif ((cls is float and kind == NUMBER and math.isfinite(value)) or (cls is bool and kind == BOOL)
+                  or (cls is int and kind == EVENT and math.isfinite(value) and value >= 0)):
+                ok = True
+            else:
+                value, ok = read_feature(frame, name, kind)
         if ok:
             values[name] = value
         elif stale is None:
