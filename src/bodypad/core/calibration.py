@@ -139,9 +139,80 @@ def heading_from_cue(rel_quat: ArrayLike, statistic: str, body_axis: ArrayLike) 
 def heading_from_rotvec(h: ArrayLike, statistic: str, body_axis: ArrayLike) -> tuple[float, float]:
     """`heading_from_cue` from the horizontal parts (N, 2) of the relative rotation vectors (rad)."""
     h = np.asarray(h, dtype=np.float64).reshape(-1, 2)
-    mag = np.linalg.norm(h, axis=1)
     if len(h) == 0:
         return 0.0, 0.0
+    return _heading_of_mean(_mean_of(h, statistic), body_axis)
+
+
+def _heading_of_mean(m: Array, body_axis: ArrayLike) -> tuple[float, float]:
+    """`heading_from_rotvec` once the rotation vectors are averaged: heading (rad) and strength (deg) of `m` (2,)."""
+    ax = np.asarray(body_axis, dtype=np.float64)
+    yaw = float(np.arctan2(m[1], m[0]) - np.arctan2(ax[1], ax[0]))
+    return float(np.arctan2(np.sin(yaw), np.cos(yaw))), _strength_deg(m)
+
+
+def _strength_deg(m: Array) -> float:
+    """The cue strength of `heading_from_rotvec`: the length of the averaged vector `m` (rad), degrees."""
+    return float(np.degrees(np.linalg.norm(m)))
+
+
+#: ``np.radians(LEAN_MIN_DEG)``, the "lean" statistic's smallest tilt.
+_LEAN_MIN_RAD = float(np.radians(LEAN_MIN_DEG))
+
+
+class _CueMean:
+    """One sensor's averaged horizontal rotation vector (`_mean_of` its rows), kept up to date as rows
+    arrive so that a check costs the new rows only.
+
+    numpy sums along the first axis row after row, from 0.0, so sums kept in row order are the same to the
+    bit. "lean" and "mean" select rows by a fixed rule and add the new ones; "peak" adds them while the
+    largest magnitude holds and sums again from the first row when it grows (its threshold moved).
+    Magnitudes are ``sqrt(x² + y²)``, as `np.linalg.norm` computes them; after a NaN, `_mean_of` decides.
+    """
+
+    def __init__(self, statistic: str) -> None:
+        if statistic not in ("peak", "lean", "mean"):
+            raise ValueError(f"statistic must be 'peak', 'lean' or 'mean', got {statistic!r}")
+        self.statistic = statistic
+        self._rows: list[tuple[float, float, float]] = []  # (x, y, magnitude), rad
+        self._nan = False
+        self._done = 0  # rows in the sums
+        self._top = -math.inf  # "peak": the largest magnitude so far
+        self._cut = _LEAN_MIN_RAD if statistic == "lean" else -math.inf  # rows at or above it are selected
+        self._picked = (0.0, 0.0, 0)  # sum of x, of y, count of the selected rows
+        self._all = (0.0, 0.0, 0)  # "lean": of every row (its fallback when none is tilted enough)
+
+    def append(self, x: float, y: float) -> None:
+        mag = math.sqrt(x * x + y * y)
+        self._nan = self._nan or mag != mag
+        self._rows.append((x, y, mag))
+
+    def mean(self) -> Array | None:
+        """The averaged vector (2,), rad; None before the first row."""
+        rows = self._rows
+        if not rows:
+            return None
+        if self._nan:
+            return _mean_of(np.array([r[:2] for r in rows]), self.statistic)
+        start = self._done
+        if self.statistic == "peak" and start < len(rows):
+            top = max(r[2] for r in rows[start:])
+            if top > self._top:
+                self._top, self._cut = top, PEAK_FRACTION * top
+                self._picked, start = (0.0, 0.0, 0), 0
+        self._picked = _sum_rows(rows, start, self._cut, self._picked)
+        sx, sy, n = self._picked
+        if self.statistic == "lean":
+            self._all = _sum_rows(rows, self._done, -math.inf, self._all)
+            if not n:
+                sx, sy, n = self._all
+        self._done = len(rows)
+        return np.array([sx / n, sy / n])
+
+
+def _mean_of(h: Array, statistic: str) -> Array:
+    """The rows (N >= 1, 2) that `statistic` selects (module docstring), averaged."""
+    mag = np.linalg.norm(h, axis=1)
     if statistic == "peak":
         h = h[mag >= PEAK_FRACTION * mag.max()]
     elif statistic == "lean":
@@ -149,38 +220,19 @@ def heading_from_rotvec(h: ArrayLike, statistic: str, body_axis: ArrayLike) -> t
         h = h[tilted] if tilted.any() else h
     elif statistic != "mean":
         raise ValueError(f"statistic must be 'peak', 'lean' or 'mean', got {statistic!r}")
-    m = h.mean(axis=0)
-    ax = np.asarray(body_axis, dtype=np.float64)
-    yaw = float(np.arctan2(m[1], m[0]) - np.arctan2(ax[1], ax[0]))
-    return float(np.arctan2(np.sin(yaw), np.cos(yaw))), float(np.degrees(np.linalg.norm(m)))
+    return h.mean(axis=0)
 
 
-class _Rows:
-    """An append-only (N, width) float array with amortised O(1) appends (capacity doubles). Appended
-    rows wait in a list and are copied into the array in one go when it is read."""
-
-    def __init__(self, width: int, capacity: int = 256) -> None:
-        self._data = np.empty((capacity, width))
-        self._n = 0
-        self._pending: list[ArrayLike] = []
-
-    def append(self, row: ArrayLike) -> None:
-        self._pending.append(row)
-
-    def __len__(self) -> int:
-        return self._n + len(self._pending)
-
-    def view(self) -> Array:
-        """The rows so far (a view: do not keep it across appends)."""
-        rows = self._pending
-        if rows:
-            n = self._n + len(rows)
-            while n > len(self._data):
-                self._data = np.concatenate([self._data, np.empty_like(self._data)])
-            self._data[self._n:n] = rows
-            self._n = n
-            self._pending = []
-        return self._data[: self._n]
+def _sum_rows(rows: list[tuple[float, float, float]], start: int, cut: float,
+              acc: tuple[float, float, int]) -> tuple[float, float, int]:
+    """`acc` (sum of x, of y, count) plus the rows from `start` on whose magnitude is at least `cut`."""
+    sx, sy, n = acc
+    for x, y, mag in rows[start:]:
+        if mag >= cut:
+            sx += x
+            sy += y
+            n += 1
+    return sx, sy, n
 
 
 def _relative(a: list[float], b: list[float]) -> tuple[float, float, float, float]:
@@ -299,7 +351,7 @@ def mount_problem(segment: str, mount_quat: ArrayLike) -> str | None:
 @dataclass
 class _Buf:
     t: list[float] = field(default_factory=list)
-    q: dict[int, list[Array]] = field(default_factory=dict)
+    q: dict[int, list[list[float]]] = field(default_factory=dict)
 
 
 class CalibrationProcedure:
@@ -323,7 +375,7 @@ class CalibrationProcedure:
         self._n_pose: dict[int, Array] = {}
         self._still_deg: dict[int, float] = {}
         self._n_time = 0.0
-        self._motion: dict[int, _Rows] = {}  # horizontal rotation vectors since the N-pose, rad
+        self._motion: dict[int, _CueMean] = {}  # horizontal rotation vectors since the N-pose, rad
         self._moved = False
         self._still_since: float | None = None
         self._last: dict[int, Array] = {}
@@ -331,6 +383,7 @@ class CalibrationProcedure:
         self._anchor: dict[int, list[float]] = {}
         self._cue_checked_s = -np.inf
         self._unresolved_cache: list[int] = list(self.segments)
+        self._unresolved_message = ""
 
     def remaining_countdown_s(self, t_s: float) -> float:
         if self.start_s is None:
@@ -339,7 +392,6 @@ class CalibrationProcedure:
 
     def feed(self, t_s: float, sensor_quat: dict[int, Array]) -> str:
         """Take one tick of sensor orientations (id -> (4,) sensor -> world); return the state."""
-        quats = {sid: np.asarray(q, dtype=np.float64) for sid, q in sensor_quat.items() if sid in self.segments}
         if self.start_s is None:
             self.start_s = t_s
         if self.state == "countdown":
@@ -348,13 +400,16 @@ class CalibrationProcedure:
             if left <= 0.0:
                 self.state = "hold_still"
                 self.message = "hold still in the N-pose"
-        elif self.state == "hold_still":
-            self._feed_hold(t_s, quats)
-        elif self.state == "move":
-            self._feed_motion(t_s, quats)
+        elif self.state in ("hold_still", "move"):
+            quats = {sid: np.asarray(q, dtype=np.float64).tolist() for sid, q in sensor_quat.items()
+                     if sid in self.segments}
+            if self.state == "hold_still":
+                self._feed_hold(t_s, quats)
+            else:
+                self._feed_motion(t_s, quats)
         return self.state
 
-    def _feed_hold(self, t_s: float, quats: dict[int, Array]) -> None:
+    def _feed_hold(self, t_s: float, quats: dict[int, list[float]]) -> None:
         p = self.params
         missing = sorted(set(self.segments) - set(quats))
         if missing:
@@ -363,14 +418,14 @@ class CalibrationProcedure:
         buf = self._hold
         buf.t.append(t_s)
         for sid, q in quats.items():
-            buf.q.setdefault(sid, []).append(q.tolist())
+            buf.q.setdefault(sid, []).append(q)
         # restart the window when anything has turned too far from the window's first sample
         sids = list(buf.q)
         k, worst = _max_or_nan([_angle_deg(buf.q[s][-1], buf.q[s][0]) for s in sids])
         worst_sid = sids[k]
         if worst > p.still_deg:
             self.message = f"hold still: {self.segments[worst_sid].replace('_', ' ')} moved {worst:.0f}°"
-            self._hold = _Buf([t_s], {sid: [q.tolist()] for sid, q in quats.items()})
+            self._hold = _Buf([t_s], {sid: [q] for sid, q in quats.items()})
             return
         if buf.t[-1] - buf.t[0] >= p.hold_s:
             for sid, qs in buf.q.items():
@@ -386,7 +441,7 @@ class CalibrationProcedure:
         else:
             self.message = f"hold still in the N-pose ({p.hold_s - (buf.t[-1] - buf.t[0]):.1f} s)"
 
-    def _feed_motion(self, t_s: float, quats: dict[int, Array]) -> None:
+    def _feed_motion(self, t_s: float, quats: dict[int, list[float]]) -> None:
         p = self.params
         n_pose = self._n_pose_list
         sids = [sid for sid in quats if sid in n_pose]
@@ -394,50 +449,69 @@ class CalibrationProcedure:
             return
         # per sensor, in plain floats: the rotation vector since the N-pose, its angle, the turn since the anchor
         motion, anchor = self._motion, self._anchor
-        current, turned, moved = [], [], []
+        turned, moved = [], []
+        still_unmoved = not self._moved
         for sid in sids:
-            q = quats[sid].tolist()
+            q = quats[sid]
             rx, ry, rz = _rotvec_of_relative(q, n_pose[sid])
-            rows = motion.get(sid)
-            if rows is None:
-                rows = motion[sid] = _Rows(2)
-            rows.append((rx, ry))
-            moved.append(math.sqrt(rx * rx + ry * ry + rz * rz))
-            turned.append(_angle_deg(q, anchor.get(sid, q)))
-            current.append(q)
-        if _max_or_nan(moved)[1] * _RAD_TO_DEG > p.moved_deg:
+            turn_deg = _angle_deg(q, anchor.get(sid, q))
+            cue = motion.get(sid)
+            if cue is None:
+                cue = motion[sid] = _CueMean(self._cue_of(sid)[0])
+            cue.append(rx, ry)
+            if still_unmoved:
+                moved.append(math.sqrt(rx * rx + ry * ry + rz * rz))
+            turned.append(turn_deg)
+        if moved and _max_or_nan(moved)[1] * _RAD_TO_DEG > p.moved_deg:
             self._moved = True
         moving = bool(_max_or_nan(turned)[1] > p.still_deg)
         if moving:
-            self._anchor = dict(zip(sids, current, strict=True))
+            self._anchor = {sid: quats[sid] for sid in sids}
             self._still_since = None
         elif self._still_since is None:
             self._still_since = t_s
         settled = self._still_since is not None and t_s - self._still_since >= p.settle_s
         if t_s - self._cue_checked_s >= CUE_CHECK_S:
             self._cue_checked_s = t_s
-            self._unresolved_cache = self._unresolved()
+            self._unresolved_cache = self._unresolved(3)
+            names = ", ".join(self.segments[s].replace("_", " ") for s in self._unresolved_cache)
+            self._unresolved_message = f"keep moving: heading not resolved yet for {names}"
         unresolved = self._unresolved_cache
         if (self._moved and settled and not unresolved) or t_s - self._n_time >= p.motion_max_s:
             self._finish(t_s)
         elif unresolved:
-            names = ", ".join(self.segments[s].replace("_", " ") for s in unresolved[:3])
-            self.message = f"keep moving: heading not resolved yet for {names}"
+            self.message = self._unresolved_message
         else:
             self.message = "heading resolved; stand still to finish"
 
-    def _cue(self, sid: int) -> tuple[float, float, bool]:
-        seg = self.segments[sid]
-        statistic, axis = HEADING_CUES.get(seg, ("lean", (0.0, 1.0, 0.0)))
-        rows = self._motion.get(sid)
-        if rows is None or not len(rows):
-            return 0.0, 0.0, False
-        yaw, strength = heading_from_rotvec(rows.view(), statistic, axis)
-        need = self.params.min_peak_cue_deg if statistic == "peak" else self.params.min_mean_cue_deg
-        return yaw, strength, strength >= need
+    def _cue_of(self, sid: int) -> tuple[str, tuple[float, float, float]]:
+        """The statistic and body axis of sensor `sid`'s heading cue (`HEADING_CUES`)."""
+        return HEADING_CUES.get(self.segments[sid], ("lean", (0.0, 1.0, 0.0)))
 
-    def _unresolved(self) -> list[int]:
-        return [sid for sid in sorted(self.segments) if not self._cue(sid)[2]]
+    def _cue(self, sid: int) -> tuple[float, float, bool]:
+        statistic, axis = self._cue_of(sid)
+        cue = self._motion.get(sid)
+        m = cue.mean() if cue is not None else None
+        if m is None:
+            return 0.0, 0.0, False
+        yaw, strength = _heading_of_mean(m, axis)
+        return yaw, strength, strength >= self._min_cue_deg(statistic)
+
+    def _min_cue_deg(self, statistic: str) -> float:
+        return self.params.min_peak_cue_deg if statistic == "peak" else self.params.min_mean_cue_deg
+
+    def _unresolved(self, most: int) -> list[int]:
+        """The first `most` sensors (by id) whose cue is too weak yet (`_cue`'s check, without the heading):
+        the motion phase needs to know whether any is left and to name a few."""
+        out = []
+        for sid in sorted(self.segments):
+            cue = self._motion.get(sid)
+            m = cue.mean() if cue is not None else None
+            if m is None or not _strength_deg(m) >= self._min_cue_deg(cue.statistic):
+                out.append(sid)
+                if len(out) == most:
+                    break
+        return out
 
     def _finish(self, t_s: float) -> None:
         sensors = {}

@@ -90,6 +90,7 @@ class GaitDetector:
         self.steps = 0
         self._interval_key: tuple[int, int] | None = None
         self._interval_s: float | None = None
+        self._state: GaitState | None = None  # the last state returned
 
     @property
     def last_strike_s(self) -> float | None:
@@ -157,8 +158,9 @@ class GaitDetector:
     def advance(self, t_s: float, strikes: dict[str, list[float]]) -> GaitState:
         """Support leg, walking and cadence at `t_s` once this tick's phases and `strikes` are in."""
         p = self.params
-        self._on_lifts()
         left, right = self.phase["left"], self.phase["right"]
+        if left == "swing" or right == "swing":  # `_on_lifts` acts on a foot in swing only
+            self._on_lifts()
         if left == "stance" and right == "swing":
             self.support = "left"
         elif right == "stance" and left == "swing":
@@ -182,13 +184,17 @@ class GaitDetector:
             if (both_down and self._both_down_since is not None and t_s - self._both_down_since >= stop_s) or \
                     (last is not None and t_s - last > p.max_step_s):
                 self.walking = False
-        interval = self.step_interval_s()
-        cadence = 60.0 / interval if (self.walking and interval) else 0.0
+        interval = self.step_interval_s() if self.walking else None
+        cadence = 60.0 / interval if interval else 0.0
         left_strikes, right_strikes = strikes["left"], strikes["right"]
         left_gait = LegGait(left, tuple(left_strikes)) if left_strikes or left not in _NO_STRIKES else _NO_STRIKES[left]
         right_gait = LegGait(right, tuple(right_strikes)) if right_strikes or right not in _NO_STRIKES else \
             _NO_STRIKES[right]
-        return GaitState(left_gait, right_gait, self.support, self.walking, cadence)
+        last = self._state
+        if last is None or last.left is not left_gait or last.right is not right_gait or \
+                last.support != self.support or last.walking != self.walking or last.cadence_steps_min != cadence:
+            last = self._state = GaitState(left_gait, right_gait, self.support, self.walking, cadence)
+        return last  # a state equal to the last tick's is that same (frozen) value
 
     def _on_strike(self, t_s: float, side: str) -> None:
         p = self.params

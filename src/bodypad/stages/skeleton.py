@@ -29,7 +29,6 @@ reaches it as the pipeline request ``"recenter"`` (`handle_request`; `bodypad.pi
 from __future__ import annotations
 
 import math
-from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -139,7 +138,10 @@ def _rates(quats: list[Any], prev: list[Any], dt: float, order: tuple[tuple[int,
         if w < 0.0:
             k = -k
         out[i] = ((k * x) / dt, (k * y) / dt, (k * z) / dt)
-    return np.fromiter(chain.from_iterable(out), np.float64, 3 * _N).reshape(_N, 3)
+    flat: list[float] = []
+    for r in out:
+        flat += r
+    return np.array(flat).reshape(_N, 3)
 
 
 class SkeletonStage:
@@ -179,6 +181,10 @@ class SkeletonStage:
         self._rate_order = tuple(order)
         self._apply_key: tuple[Calibration, float] | None = None
         self._g: tuple[float, tuple[float, ...]] | None = None
+        self._at_rest: tuple[list[Any], list[bool], Any] | None = None
+        self._posed_from: list[Any] | None = None  # the segments at rest, posed in `_posed`
+        self._posed: tuple[Any, ...] = ()
+        self._rest_rate: tuple[list[Any], np.ndarray] | None = None
         self.jump = JumpTracker(jump_params)
         sites = {b.segment: b.sensor_id for b in body.sensors}
         self._trunk_sensor = sites.get("pelvis", sites.get("chest"))
@@ -281,22 +287,17 @@ class SkeletonStage:
             seg = [_qmul(g, q) for q in seg]
             pelvis_q = _qmul(g, pelvis_q)
             self._reset_root()
-        if frame_in_range([*seg, pelvis_q], self._rom_table):  # the usual tick: `apply_rom` would pass it through
-            shown_quats = seg
-            shown = np.fromiter(chain.from_iterable(seg), np.float64, 4 * _N).reshape(_N, 4)
-            flagged = np.zeros(_N, dtype=bool)
-            joint_flagged = self._no_flags
-            any_flagged = False
+        if seg is self._posed_from:  # uncalibrated, at rest and in range: the same as at the last tick
+            shown_quats, shown, offsets, body = self._posed
+            shown, flagged, joint_flagged, any_flagged = shown.copy(), np.zeros(_N, dtype=bool), self._no_flags, False
         else:
-            rom = apply_rom(np.array(seg, dtype=np.float64), self._rom_table, np.array(pelvis_q, dtype=np.float64),
-                            clamp=self.rom_clamp)
-            shown = rom.segment_quat
-            shown_quats = shown.tolist()
-            flagged = rom.segment_flagged
-            joint_flagged = rom.joint_flagged
-            any_flagged = bool(flagged.any())
+            shown_quats, shown, flagged, joint_flagged, any_flagged = self._rom(seg, pelvis_q)
+            offsets = _offsets(shown_quats, self._rest)
+            body = _joints_rel(offsets)  # every joint relative to the pelvis joint, eq. (8)
+            if self._cal is None and not any_flagged:  # `_segments` gives these same lists until a recenter
+                self._posed_from = seg
+                self._posed = (shown_quats, shown, offsets, body)
         self._watch_rom(t, joint_flagged, any_flagged)
-        offsets = _offsets(shown_quats, self._rest)
         gait = None
         if self.steps is not None:
             phase, strikes = self.steps.update(t, value, self._cal)
@@ -306,7 +307,6 @@ class SkeletonStage:
                              all(t - last_seen.get(sid, -math.inf) <= stale for sid in self.steps.sensor_ids.values()))
         elif self._legs_sensed:
             gait = self.gait.update(t, self._ankle_heights(offsets))
-        body = _joints_rel(offsets)  # every joint relative to the pelvis joint, eq. (8)
         if self._flight(t, value) == "airborne" and self._takeoff_m is not None:
             root = self._fly(t)
             if gait is not None:  # both feet off the ground
@@ -322,16 +322,36 @@ class SkeletonStage:
             flat += (rx + bx, ry + by, rz + bz)
         joints = np.array(flat).reshape(_N_JOINTS, 3)
         prev = self._prev
-        if prev is not None and t > prev[0]:
-            rate = _rates(shown_quats, self._prev_quats, t - prev[0], self._rate_order)
-        else:
+        if prev is None or not t > prev[0]:
             rate = np.zeros((_N, 3))
+        elif shown_quats is self._prev_quats and self._at_rest is not None and shown_quats is self._at_rest[0]:
+            # still at rest: identities and turns about z, whose rotation since the last tick has exact zeros
+            # for its vector part, so the rates are the same whatever the time step
+            if self._rest_rate is None or self._rest_rate[0] is not shown_quats:
+                self._rest_rate = (shown_quats, _rates(shown_quats, shown_quats, 1.0, self._rate_order))
+            rate = self._rest_rate[1].copy()
+        else:
+            rate = _rates(shown_quats, self._prev_quats, t - prev[0], self._rate_order)
         self._prev = (t, shown)
         self._prev_quats = shown_quats
         self.frames += 1
         if any_flagged:
             self.rom_frames += 1
         return Pose(t, joints, shown, np.array(fresh, dtype=bool), rate, gait, flagged, self._cal is not None)
+
+    def _rom(self, seg: list[Any], pelvis_q: Any) -> tuple[list[Any], np.ndarray, np.ndarray, dict[str, Any], bool]:
+        """Range of motion of one tick: the segments shown (floats and array), flags per segment and per
+        joint, and whether any is flagged."""
+        if frame_in_range([*seg, pelvis_q], self._rom_table):  # the usual tick: `apply_rom` would pass it through
+            flat: list[float] = []
+            for q in seg:
+                flat += q
+            shown = np.array(flat).reshape(_N, 4)
+            return seg, shown, np.zeros(_N, dtype=bool), self._no_flags, False
+        rom = apply_rom(np.array(seg, dtype=np.float64), self._rom_table, np.array(pelvis_q, dtype=np.float64),
+                        clamp=self.rom_clamp)
+        flagged = rom.segment_flagged
+        return rom.segment_quat.tolist(), rom.segment_quat, flagged, rom.joint_flagged, bool(flagged.any())
 
     def _run_procedure(self, t: float, quats: dict[int, np.ndarray]) -> None:
         proc = self._procedure
@@ -347,10 +367,10 @@ class SkeletonStage:
         elif state == "failed":
             self._procedure = None
 
-    def _calibrated_sensors(self) -> tuple[list[int], list[str], list[int], np.ndarray]:
+    def _calibrated_sensors(self) -> tuple[list[int], list[str], list[int], np.ndarray, frozenset[int], frozenset[str]]:
         """The sensors the calibration covers, in body order: ids, sites, segment rows (-1: the pelvis
-        sensor of ``pelvis: sensor``) and (k, 4, 4) matrices ``A`` with ``A @ q_s = G ⊗ W⁻¹ ⊗ q_s ⊗ M⁻¹``;
-        rebuilt only when the calibration or the recenter yaw changes."""
+        sensor of ``pelvis: sensor``), (k, 4, 4) matrices ``A`` with ``A @ q_s = G ⊗ W⁻¹ ⊗ q_s ⊗ M⁻¹``,
+        and the ids and the sites as sets; rebuilt only when the calibration or the recenter yaw changes."""
         cal = self._cal
         assert cal is not None
         key = self._apply_key
@@ -368,37 +388,50 @@ class SkeletonStage:
                 ids.append(b.sensor_id)
                 sites.append(b.segment)
             mats = np.array([cal.sensors[i].segment_matrix(self._recenter_yaw) for i in ids]).reshape(-1, 4, 4)
-            self._apply = (ids, sites, rows, mats)
+            self._apply = (ids, sites, rows, mats, frozenset(ids), frozenset(sites))
             self._apply_key = (cal, self._recenter_yaw)
         return self._apply
 
     def _segments(self, t: float, quats: dict[int, np.ndarray]) -> tuple[list[Any], list[bool], Any]:
-        """The 14 segment orientations, which of them a fresh sensor drove, and the pelvis orientation."""
-        seg: list[Any] = [_IDENTITY] * _N
-        fresh = [False] * _N
+        """The 14 segment orientations, which of them a fresh sensor drove, and the pelvis orientation.
+
+        Uncalibrated, every segment is at rest: the same lists (`_at_rest`) until the recenter yaw changes."""
         yaw = self._recenter_yaw
         if self._g is None or self._g[0] != yaw:
             self._g = (yaw, tuple(yaw_quat(yaw).tolist()))
+            self._at_rest = None
         g = self._g[1]
-        sensed: set[str] = set()
+        if self._cal is None:
+            if self._at_rest is None:
+                self._at_rest = self._complete([_IDENTITY] * _N, [False] * _N, frozenset(), g, g)
+            return self._at_rest
+        seg: list[Any] = [_IDENTITY] * _N
+        fresh = [False] * _N
         pelvis_sensor = g
-        if self._cal is not None:
-            ids, sites, rows, mats = self._calibrated_sensors()
+        ids, sites, rows, mats, id_set, site_set = self._calibrated_sensors()
+        sensed = site_set
+        if not quats.keys() >= id_set:  # some calibrated sensor has no orientation yet
             have = [k for k, sid in enumerate(ids) if sid in quats]
-            if have:
-                if len(have) < len(ids):
-                    mats = mats[have]
-                q_seg = np.matmul(mats, np.array([quats[ids[k]] for k in have])[:, :, None])[:, :, 0].tolist()
-                last_seen = self._last_seen
-                stale = self.stale_after_s
-                for n, k in enumerate(have):
-                    i = rows[k]
-                    sensed.add(sites[k])
-                    if i < 0:
-                        pelvis_sensor = q_seg[n]
-                        continue
-                    seg[i] = q_seg[n]
-                    fresh[i] = t - last_seen.get(ids[k], -math.inf) <= stale
+            mats = mats[have]
+            ids, rows = [ids[k] for k in have], [rows[k] for k in have]
+            sensed = frozenset(sites[k] for k in have)
+        if ids:
+            q_seg = np.matmul(mats, np.array([quats[sid] for sid in ids])[:, :, None])[:, :, 0].tolist()
+            last_seen = self._last_seen
+            stale = self.stale_after_s
+            never = -math.inf
+            for i, sid, q in zip(rows, ids, q_seg, strict=True):
+                if i < 0:
+                    pelvis_sensor = q
+                    continue
+                seg[i] = q
+                fresh[i] = t - last_seen.get(sid, never) <= stale
+        return self._complete(seg, fresh, sensed, pelvis_sensor, g)
+
+    def _complete(self, seg: list[Any], fresh: list[bool], sensed: frozenset[str], pelvis_sensor: Any,
+                  g: Any) -> tuple[list[Any], list[bool], Any]:
+        """Finish `_segments` once the sensed rows are in `seg`: the pelvis orientation, then (in place) the
+        unsensed segments."""
         mode = self.body.pelvis
         if mode in ("chest", "chest_heading") and "chest" in sensed:
             chest = seg[_CHEST]
