@@ -1,6 +1,7 @@
 """The calibration's heading cue: the running average it keeps as rows arrive equals averaging them all."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -21,9 +22,11 @@ def test_the_running_cue_mean_equals_the_mean_of_all_rows(statistic):
             cue.append(x, y)
             rows.append((x, y))
         np.testing.assert_allclose(cue.mean(), _mean_of(np.array(rows), statistic), rtol=1e-12, atol=1e-15)
-    cue.append(math.nan, 0.1)  # a bad row: the plain average decides
+    cue.append(math.nan, 0.1)  # a bad row: the plain average decides (numpy warns that "peak" picks none)
     rows.append((math.nan, 0.1))
-    np.testing.assert_array_equal(cue.mean(), _mean_of(np.array(rows), statistic))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        np.testing.assert_array_equal(cue.mean(), _mean_of(np.array(rows), statistic))
 
 
 def test_an_unknown_statistic_is_refused():
