@@ -11,7 +11,9 @@ sequence numbers and the sensor table see every frame) but their packets are dro
 handed to the stages, so even a long stall costs the stages at most that much catching up. From a
 source that is not paced (a replay at full speed) with a ``tick_s``, the chunks of each ``tick_s``
 of source time are one tick, and the ticks one read completes are decoded at once and fused in one
-call when the first stage can (``process_block``, the fusion stage, given a `TickBlock`).
+call when the first stage can (``process_block``, the fusion stage, given a `TickBlock`). With
+``split_front`` and a second CPU, such a run's front (source, framer, sensor table, first stage) runs
+in a second process that sends its ticks here (`bodypad.front_process`).
 
 Requests between stages: the one way a later stage reaches an earlier one. A stage with
 ``take_requests() -> tuple[str, ...]`` is asked after every tick for requests it made (the rules
@@ -29,6 +31,8 @@ from __future__ import annotations
 
 import logging
 import math
+import os
+import sys
 import threading
 import time
 from collections import deque
@@ -293,9 +297,6 @@ class Pipeline:
     def _can_split(self) -> bool:
         """Whether the front may run in a second process: a source that is not paced, folded into ticks,
         a first stage that takes blocks, later stages to run here, no recorder, fork and a second CPU."""
-        import os
-        import sys
-
         if self.source.realtime or not float(getattr(self.source, "tick_s", 0.0) or 0.0) > 0.0:
             return False
         if len(self.stages) < 2 or not callable(getattr(self.stages[0], "process_block", None)):
