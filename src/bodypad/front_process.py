@@ -32,6 +32,7 @@ from bodypad.errors import BodypadError
 
 log = logging.getLogger(__name__)
 
+
 class FrontProcessError(BodypadError):
     """The front process ended without saying why (killed, out of memory)."""
 
@@ -63,7 +64,12 @@ class FrontProcess:
         receiver, sender = Pipe(duplex=False)
         with warnings.catch_warnings():  # 3.12+ warns about forking with threads; the child uses none of them
             warnings.simplefilter("ignore", DeprecationWarning)
-            pid = os.fork()
+            try:
+                pid = os.fork()
+            except OSError:
+                receiver.close()
+                sender.close()
+                raise
         if pid == 0:  # the child: never returns
             receiver.close()
             _child(pipeline, sender)

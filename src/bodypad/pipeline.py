@@ -247,7 +247,11 @@ class Pipeline:
             if self.split_front and self._can_split():
                 from bodypad.front_process import FrontProcess
 
-                self._front = FrontProcess(self)
+                try:
+                    self._front = FrontProcess(self)
+                except OSError as exc:  # no process to be had (a process limit, no memory): one will do
+                    log.warning("running the replay in one process: cannot start a second one (%s)", exc)
+            if self._front is not None:
                 reason = self._run_split(wall_start, deadline)
             else:
                 reason = self._run_inline(wall_start, deadline)
