@@ -115,6 +115,27 @@ def test_sensor_table_staleness_rate_and_config():
     assert table.stale(1.3) == [3, 4]
 
 
+def test_the_sensor_table_stays_bounded_when_nobody_asks_for_the_rate():
+    # a long full-speed replay with no status line: each sensor keeps about a window of arrival times
+    from bodypad.protocol import SampleColumns
+    from bodypad.sensors import _RECENT_MAX
+
+    table = SensorTable()
+    table.observe(Hello(1, 1, 16, 2000, 0, 200, (1, 0, 0), 7), 0.0)
+    table.observe(Hello(2, 1, 16, 2000, 0, 200, (1, 0, 0), 8), 0.0)
+    for i in range(20_000):  # one by one, 200 Hz
+        table.observe(Sample(1, i % 65536, i * 5000, (0, 0, 2048), (0, 0, 0)), i * 0.005)
+    for start in range(0, 20_000, 250):  # read by read, 250 at a time
+        rows = range(start, start + 250)
+        samples = SampleColumns.from_packets([Sample(2, i % 65536, i * 5000, (0, 0, 2048), (0, 0, 0)) for i in rows])
+        table.observe_columns(samples, [i * 0.005 for i in rows])
+    for sid in (1, 2):
+        state = table.sensors[sid]
+        assert state.samples == 20_000 and len(state._recent_s) <= _RECENT_MAX + 250
+        assert state.rate_hz(19_999 * 0.005) == pytest.approx(200.0, rel=0.01)
+        assert len(state._recent_s) == 200
+
+
 def test_a_backlog_from_a_live_source_is_one_tick_and_every_sample_reaches_the_first_stage():
     log = []
 

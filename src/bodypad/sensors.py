@@ -5,6 +5,7 @@ Fed by the pipeline with decoded packets on the source clock; holds no I/O.
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -42,17 +43,21 @@ class SensorState:
 
     def rate_hz(self, now_s: float) -> float:
         """Samples per second over the last `RATE_WINDOW_S` of source time."""
-        recent = self._recent_s
         self._trim(now_s)
         if self.first_seen_s is None:
             return 0.0
         span = min(RATE_WINDOW_S, max(now_s - self.first_seen_s, 1e-9))
-        return len(recent) / span
+        return len(self._recent_s) / span
 
     def _trim(self, now_s: float) -> None:
-        """Forget arrival times older than the rate window before `now_s`."""
+        """Forget arrival times older than the rate window before `now_s` (they arrive in order)."""
         recent = self._recent_s
-        while recent and recent[0] <= now_s - RATE_WINDOW_S:
+        cut_s = now_s - RATE_WINDOW_S
+        if len(recent) > _RECENT_MAX and recent[0] <= cut_s:  # many to forget: at once
+            times = list(recent)
+            self._recent_s = deque(times[bisect_right(times, cut_s):])
+            return
+        while recent and recent[0] <= cut_s:
             recent.popleft()
 
     def is_stale(self, now_s: float, stale_after_s: float) -> bool:
