@@ -239,6 +239,7 @@ class Pipeline:
         wall_start = time.monotonic()
         deadline = wall_start + duration_s if duration_s is not None else math.inf
         reason = "stopped"
+        self._front = self._front_state = None
         try:
             self.source.open()
             # Some sources learn their sensor names only when opened (a replay reads its header).
