@@ -7,13 +7,14 @@ import time
 import pytest
 
 from bodypad.cli import build_stages
-from bodypad.errors import EndOfStream, RecordingError
+from bodypad.errors import RecordingError
 from bodypad.front_process import FrontProcessError
 from bodypad.outputs import create_backend
 from bodypad.pipeline import Pipeline
 from bodypad.recording import SessionWriter
 from bodypad.stages.fusion import FusionStage
 from bodypad.transports import open_source
+from tests.sim.conftest import record
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork") or len(os.sched_getaffinity(0)) < 2,
                                 reason="the front process needs fork and a second CPU")
@@ -22,17 +23,7 @@ pytestmark = pytest.mark.skipif(not hasattr(os, "fork") or len(os.sched_getaffin
 @pytest.fixture(scope="module")
 def session(tmp_path_factory):
     """30 s of the fps demo (calibration routine, walking, firing, crouching), recorded."""
-    path = tmp_path_factory.mktemp("front") / "fps.bpr"
-    source = open_source("sim://fps-demo?speed=max&duration_s=30&seed=4")
-    source.open()
-    with SessionWriter(path, {"sensor_names": {str(k): v for k, v in source.sensor_names.items()}}) as writer:
-        try:
-            while True:
-                for chunk in source.read(0.0):
-                    writer.write_chunk(chunk)
-        except EndOfStream:
-            pass
-    return path
+    return record("sim://fps-demo?speed=max&duration_s=30&seed=4", tmp_path_factory.mktemp("front") / "fps.bpr")
 
 
 def _run(url, split, stages_with=None, duration_s=None, **options):

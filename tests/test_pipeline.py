@@ -165,20 +165,10 @@ def test_a_full_speed_replay_sends_what_a_replay_posed_per_chunk_sends(tmp_path)
     # The fps demo (calibration, walking, firing, sprinting, crouching, a jump) recorded, then replayed
     # at full speed through the fps profile: in 20 ms ticks (the default) and one tick per chunk.
     from bodypad.cli import build_stages
-    from bodypad.errors import EndOfStream
     from bodypad.outputs import create_backend
-    from bodypad.recording import SessionWriter
+    from tests.sim.conftest import record
 
-    path = tmp_path / "fps.bpr"
-    source = open_source("sim://fps-demo?speed=max&duration_s=57")
-    source.open()
-    with SessionWriter(path, {"sensor_names": {str(k): v for k, v in source.sensor_names.items()}}) as writer:
-        try:
-            while True:
-                for chunk in source.read(0.0):
-                    writer.write_chunk(chunk)
-        except EndOfStream:
-            pass
+    path = record("sim://fps-demo?speed=max&duration_s=57", tmp_path / "fps.bpr")
 
     def presses_and_releases(url):
         replay, backend = open_source(url), create_backend("record")

@@ -33,6 +33,17 @@ def drain(url: str):
     return source, chunks
 
 
+def record(url: str, path: Path) -> Path:
+    """Drain the finite sim:// URL `url` into the session file `path` (with its sensor names); returns `path`."""
+    from bodypad.recording import SessionWriter
+
+    source, chunks = drain(url)
+    with SessionWriter(path, {"sensor_names": {str(k): v for k, v in source.sensor_names.items()}}) as writer:
+        for chunk in chunks:
+            writer.write_chunk(chunk)
+    return path
+
+
 def decode(url: str):
     """(source, per-sensor dict) with physical units from the HELLO scales.
 

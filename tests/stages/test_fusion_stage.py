@@ -165,16 +165,7 @@ def test_a_block_with_hellos_inside_fuses_as_the_ticks_one_by_one(tmp_path):
     # Two sensors from the simulator; in the middle of a read, sensor 1 restarts with another gyroscope
     # range and sensor 9 joins, sending samples before its HELLO: the ticks up to the last such packet go
     # one by one, the rest of the read as a block, with the same result as every tick one by one.
-    from bodypad.errors import EndOfStream
-
-    source = open_source("sim://fps-demo?speed=max&duration_s=4&sensors=2&seed=2")
-    source.open()
-    chunks = []
-    try:
-        while True:
-            chunks += source.read(0.0)
-    except EndOfStream:
-        pass
+    _, chunks = drain("sim://fps-demo?speed=max&duration_s=4&sensors=2&seed=2")
     restart, join = Hello(1, 1, 16, 1000, 0, 200, (1, 0, 0), 7), Hello(9, 1, 8, 2000, 0, 200, (1, 0, 0), 9)
     path = tmp_path / "hellos.bpr"
     with SessionWriter(path, {}) as writer:
