@@ -49,6 +49,15 @@ class SensorState:
         span = min(RATE_WINDOW_S, max(now_s - self.first_seen_s, 1e-9))
         return len(self._recent_s) / span
 
+    def _count(self, n: int, last_s: float) -> None:
+        """Account for `n` more samples whose arrival times are already in the window, the last at `last_s`."""
+        self.samples += n
+        self.last_sample_s = last_s
+        if len(self._recent_s) > _RECENT_MAX:
+            self._trim(last_s)
+        if self.hello is None:
+            self.samples_without_hello += n
+
     def _trim(self, now_s: float) -> None:
         """Forget arrival times older than the rate window before `now_s` (they arrive in order)."""
         recent = self._recent_s
@@ -84,13 +93,8 @@ class SensorTable:
         """Account for one packet received at source time `t_s`."""
         state = self._get(packet.sensor_id, t_s)
         if isinstance(packet, Sample):
-            state.samples += 1
-            state.last_sample_s = t_s
             state._recent_s.append(t_s)
-            if len(state._recent_s) > _RECENT_MAX:
-                state._trim(t_s)
-            if state.hello is None:
-                state.samples_without_hello += 1
+            state._count(1, t_s)
         elif isinstance(packet, Hello):
             if state.hello != packet:
                 state.hello = packet
@@ -112,26 +116,16 @@ class SensorTable:
             get = self._get
             for sid, t in zip(samples.sensor_id.tolist(), times.tolist(), strict=True):
                 state = get(sid, t)
-                state.samples += 1
-                state.last_sample_s = t
                 state._recent_s.append(t)
-                if len(state._recent_s) > _RECENT_MAX:
-                    state._trim(t)
-                if state.hello is None:
-                    state.samples_without_hello += 1
+                state._count(1, t)
             return
         order, groups = group_rows(samples.sensor_id)
         ordered = times[order]
         for sid, start, stop in groups:  # in order of first appearance, as sensors join the table
             stamps = ordered[start:stop].tolist()
             state = self._get(sid, stamps[0])
-            state.samples += stop - start
-            state.last_sample_s = stamps[-1]
             state._recent_s.extend(stamps)
-            if len(state._recent_s) > _RECENT_MAX:
-                state._trim(stamps[-1])
-            if state.hello is None:
-                state.samples_without_hello += stop - start
+            state._count(stop - start, stamps[-1])
 
     def observe_decoded(self, decoded: Decoded, t_s: float | np.ndarray,
                         others_t_s: Sequence[float] | None = None) -> None:
