@@ -137,16 +137,15 @@ def run_session(url: str, backend_name: str, window: int, sink: io.TextIOBase, p
 
 
 def replay_runs(url: str, backend_name: str, sink: io.TextIOBase, runs: int,
-                split_front: bool = True) -> tuple[list[float], Any, Any]:
-    """`runs` full-speed replays of `url`, each with freshly built stages: wall and CPU seconds of each
-    (sorted by wall time), the median run's pipeline and output backend."""
+                split_front: bool = True) -> tuple[list[float], Any]:
+    """`runs` full-speed replays of `url`, each with freshly built stages: the wall seconds of each
+    (sorted) and the median run's (wall seconds, CPU seconds, pipeline, output backend)."""
     results = []
     for _ in range(runs):
         pipeline, _, wall_s, cpu_s, _, backend = run_session(url, backend_name, 16, sink, split_front=split_front)
         results.append((wall_s, cpu_s, pipeline, backend))
     results.sort(key=lambda r: r[0])
-    median = results[len(results) // 2]
-    return [r[0] for r in results], median, [r[1] for r in results]
+    return [r[0] for r in results], results[len(results) // 2]
 
 
 def decode_only_ms(session_path: Path, passes: int = 3) -> tuple[list[float], list[float]]:
@@ -233,12 +232,12 @@ def main() -> int:
 
         decode_wall, decode_thread = decode_only_ms(session)
         decode, decode_cpu = percentile_summary(decode_wall), percentile_summary(decode_thread)
-        fast_walls, (fast_wall_s, fast_cpu_s, fast, fast_out), _ = replay_runs(
+        fast_walls, (fast_wall_s, fast_cpu_s, fast, fast_out) = replay_runs(
             f"replay://{session}?speed=max", args.backend, sink, args.replay_runs)
         replay_x = span_s / fast_wall_s
         tick_ms = fast.source.tick_s * 1000.0
         split = fast.front_process is not None
-        one_walls, (one_wall_s, one_cpu_s, _, one_out), _ = replay_runs(
+        one_walls, (one_wall_s, one_cpu_s, _, one_out) = replay_runs(
             f"replay://{session}?speed=max", args.backend, sink, args.replay_runs, split_front=False)
         per_chunk, _, chunk_wall_s, chunk_cpu_s, _, chunk_out = run_session(
             f"replay://{session}?speed=max&tick_ms=0", args.backend, 16, sink)
