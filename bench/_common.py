@@ -59,7 +59,7 @@ def percentile_summary(ms: list[float]) -> dict[str, float]:
 def record_source(url: str, path: Path) -> list[Any]:
     """Drain the finite source `url` into the session file `path`; returns the chunks written, in order."""
     from bodypad.errors import EndOfStream
-    from bodypad.recording import SessionWriter
+    from bodypad.files.session import SessionWriter
     from bodypad.transports import open_source
 
     source = open_source(url)
@@ -100,7 +100,7 @@ class CorruptBursts:
         self.bytes_injected = 0
 
     def read(self, timeout_s: float) -> list[Any]:
-        from bodypad.transports.base import Chunk
+        from bodypad.protocol.chunk import Chunk
 
         out = []
         for chunk in self.inner.read(timeout_s):

@@ -28,7 +28,7 @@
    (fusion and skeleton, calibrated by the scenario's calibration routine); the wave's window of
    each run (from the scenario's events, as a user marks it for ``bodypad learn-gesture``) is one
    example. The model is saved, and a profile declaring ``gestures: {wave: wave.npz}`` with one
-   rule (``gesture.wave`` taps F5) runs as ``bodypad run`` builds it (`bodypad.cli.build_stages`)
+   rule (``gesture.wave`` taps F5) runs as ``bodypad run`` builds it (`bodypad.stages.build_stages`)
    on new seeds of ``bench/scenarios/wave-test.yaml`` (4 waves at different tempos between a single
    swipe, a left-hand swipe, a raised hand and a lean) and of the distractor scenarios
    (``bench/scenarios``: idle-sway, walking-around, small-moves). Reported: accuracy (waves with a
@@ -55,12 +55,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import emit_json, print_table  # noqa: E402
 from bodypad.analysis.compare import Reference, compare  # noqa: E402
-from bodypad.analysis.correction import train_correction  # noqa: E402
 from bodypad.analysis.export import write_bvh  # noqa: E402
-from bodypad.analysis.gestures import scripted_waves  # noqa: E402
 from bodypad.analysis.track import PoseTrack  # noqa: E402
 from bodypad.core import quat  # noqa: E402
 from bodypad.core.skeleton import JOINTS, SEGMENT_INDEX, Skeleton  # noqa: E402
+from bodypad.learned.correction import train_correction  # noqa: E402
+from bodypad.learned.gestures import scripted_waves  # noqa: E402
 from bodypad.transports import open_source  # noqa: E402
 
 TRUE_BODY = Skeleton.from_height(1.75)
@@ -84,8 +84,8 @@ def biased(truth) -> np.ndarray:
 def pipeline_vs_truth(seed: int) -> tuple[float, float, int]:
     """(compare RMSE mm, pelvis-relative RMSE mm, frames) of the real pipeline on sim://calibration."""
     from bodypad.analysis.track import poses_from_session
+    from bodypad.files.session import SessionWriter
     from bodypad.pipeline import Pipeline
-    from bodypad.recording import SessionWriter
 
     url = f"sim://calibration?speed=max&duration_s=30&seed={seed}&mount=random&noise=mpu6050"
     source = open_source(url)
@@ -153,10 +153,10 @@ def sim_url(scenario: str, seed: int, end_s: float | None = None) -> str:
 
 def learn_wave(seeds: range, truth: bool, out: Path) -> tuple[Path, float, int]:
     """Model file, threshold and window length (frames) of the wave learned from one run per seed."""
-    from bodypad.analysis.gestures import GestureModel, add_examples
+    from bodypad.learned.gestures import GestureModel, add_examples
     from bodypad.pipeline import Pipeline
     from bodypad.stages import pose_stages
-    from bodypad.stages.features import TruthPoseStage
+    from bodypad.stages.truth import TruthPoseStage
 
     model = GestureModel()
     scripted = scripted_waves(read_sim("wave-examples"))
@@ -175,10 +175,10 @@ def learn_wave(seeds: range, truth: bool, out: Path) -> tuple[Path, float, int]:
 
 def play_wave_profile(profile: Path, scenario: str, seed: int, truth: bool) -> dict[str, float]:
     """Waves played and detected, false taps and minutes, gesture feature cost, of one run of `profile`."""
-    from bodypad.cli import build_stages
     from bodypad.events import Press, Tap
     from bodypad.outputs import create_backend
     from bodypad.pipeline import Pipeline
+    from bodypad.stages import build_stages
 
     source = open_source(sim_url(scenario, seed))
     stages = build_stages(source, str(profile), None, truth_skeleton=truth, backend=create_backend("record"))
@@ -242,9 +242,9 @@ def correction_on_biased_pipeline(seed: int) -> tuple[float, float, int]:
     mounting itself). Errors are pelvis-relative RMS 3-D joint errors against the truth over the
     calibrated poses, just before the correction stage and just after it (what the features see).
     """
-    from bodypad.cli import build_stages
     from bodypad.outputs import create_backend
     from bodypad.pipeline import Pipeline
+    from bodypad.stages import build_stages
 
     truth = open_source("sim://tour?speed=max").simulation.truth(np.arange(0.0, 36.0, 0.05))
     model, _ = train_correction(WRONG_BODY.forward_kinematics(truth.pelvis_m, truth.segment_quat), truth.joint_m,

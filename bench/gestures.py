@@ -2,7 +2,7 @@
 
 For each profile the matching demo scenario and the distractor scenarios (``bench/scenarios/``:
 idle sway, talking with the hands, walking around, turning the head, small moves) are played through
-the pipeline as `bodypad run` builds it (`bodypad.cli.build_stages`: fusion -> skeleton -> features
+the pipeline as `bodypad run` builds it (`bodypad.stages.build_stages`: fusion -> skeleton -> features
 -> rules -> output, here the in-memory ``record`` backend) from ``sim://SCENARIO?speed=max`` with the
 simulator's IMU noise on. A distractor is played once for all profiles: the fusion and skeleton
 stages run once and every profile's own features, rules and output stages take the same poses
@@ -16,7 +16,7 @@ triggers. Analog outputs (mouse motion, gamepad axes) are not scored here.
 
 Every scenario starts with the calibration routine (``prelude: calibration``), from which the
 skeleton stage calibrates itself as on a person. ``--truth-poses`` replaces fusion and skeleton by
-the simulator's ground-truth pose (`bodypad.stages.features.TruthPoseStage`), a reference that
+the simulator's ground-truth pose (`bodypad.stages.truth.TruthPoseStage`), a reference that
 separates the features and rules from the reconstruction; the output says which pose source ran.
 
 Usage: python bench/gestures.py [--profile NAME ...] [--seed 0] [--truth-poses] [--json]
@@ -33,11 +33,11 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import emit_json, print_table  # noqa: E402
-from bodypad.cli import build_stages  # noqa: E402
 from bodypad.events import Press, Tap  # noqa: E402
 from bodypad.outputs import create_backend  # noqa: E402
 from bodypad.pipeline import Pipeline  # noqa: E402
 from bodypad.sim.scenario import read_scenario  # noqa: E402
+from bodypad.stages import build_stages  # noqa: E402
 from bodypad.transports import open_source  # noqa: E402
 
 SCENARIOS = Path(__file__).resolve().parent / "scenarios"

@@ -5,7 +5,7 @@ crouching, jumping; real wire frames), recorded once to a ``.bpr`` session with 
 Then, in this one process:
 
 1. Real-time run: ``replay://SESSION?speed=1`` through the stages ``bodypad run --profile fps`` builds
-   (`bodypad.cli.build_stages`: vqf fusion, skeleton calibrating from the scenario's routine, features,
+   (`bodypad.stages.build_stages`: vqf fusion, skeleton calibrating from the scenario's routine, features,
    the fps rules, the output stage on the ``log`` backend writing to /dev/null, or ``record``). Per
    tick, `Pipeline` times the span from the first chunk handed to the framer to the output stage's
    call returning (``tick``), and each step on its own. A tick is one chunk, i.e. one 200 Hz frame of
@@ -18,7 +18,7 @@ Then, in this one process:
    ``--replay-runs`` runs (each one listed in ``replay_runs_x_realtime``). At full speed a replay
    poses once per 20 ms of recording (its ``tick_ms`` default; every sample is still decoded and
    fused, each read's samples per sensor in one call) and, given a second CPU, reads, decodes and
-   fuses in a second process while this one poses (`bodypad.front_process`; ``replay_front_process``
+   fuses in a second process while this one poses (`bodypad.pipeline.split`; ``replay_front_process``
    says whether it did). ``replay_one_process_x_realtime`` is the same replay kept in one process
    (``replay_one_process_same_calls``: the same output calls), ``replay_per_chunk_x_realtime`` the
    same with ``tick_ms=0`` (a pose per recorded chunk, as the real-time run makes them), and
@@ -55,11 +55,11 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import emit_json, percentile_summary, print_table, record_source  # noqa: E402
-from bodypad.cli import build_stages  # noqa: E402
+from bodypad.files.session import read_session  # noqa: E402
 from bodypad.outputs import create_backend  # noqa: E402
 from bodypad.pipeline import Pipeline, Tick  # noqa: E402
 from bodypad.protocol import Framer  # noqa: E402
-from bodypad.recording import read_session  # noqa: E402
+from bodypad.stages import build_stages  # noqa: E402
 from bodypad.transports import open_source  # noqa: E402
 
 SENSORS = 10

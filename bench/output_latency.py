@@ -38,8 +38,8 @@ from _common import emit_json, print_table  # noqa: E402
 from bodypad.errors import BodypadError  # noqa: E402
 from bodypad.events import Press, Release, SetAxis  # noqa: E402
 from bodypad.outputs import OutputStage, create_backend  # noqa: E402
+from bodypad.pipeline.values import FeatureTick  # noqa: E402
 from bodypad.rules import RulesStage, make_frame, profile_from_text  # noqa: E402
-from bodypad.rules.stage import FeatureTick  # noqa: E402
 
 #: The one-rule profiles of ``rule_to_return``: a key for keyboard and mouse backends, an axis for the gamepad.
 RULE_PROFILES = {

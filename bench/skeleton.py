@@ -62,11 +62,11 @@ from scipy.io import loadmat
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import data_dir, emit_json, print_table  # noqa: E402
-from bodypad.body_config import BodyConfig, SensorBinding  # noqa: E402
 from bodypad.core import quat as Q  # noqa: E402
 from bodypad.core.calibration import CalibrationParams  # noqa: E402
 from bodypad.core.frames import Mount  # noqa: E402
 from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_CHILD_JOINT, SEGMENT_PARENT_JOINT  # noqa: E402
+from bodypad.files.body_config import BodyConfig, SensorBinding  # noqa: E402
 from bodypad.pipeline import Pipeline  # noqa: E402
 from bodypad.sim.motion import Pose  # noqa: E402
 from bodypad.sim.retarget import load_bvh_motion  # noqa: E402

@@ -38,9 +38,9 @@ import yaml
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import CorruptBursts, emit_json, percentile_summary, print_table, rss_mb  # noqa: E402
-from bodypad.cli import build_stages  # noqa: E402
 from bodypad.outputs import create_backend  # noqa: E402
 from bodypad.pipeline import Pipeline  # noqa: E402
+from bodypad.stages import build_stages  # noqa: E402
 from bodypad.transports import open_source  # noqa: E402
 
 SENSORS = 10

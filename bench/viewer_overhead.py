@@ -21,9 +21,9 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import emit_json, print_table  # noqa: E402
-from bodypad.cli import build_stages  # noqa: E402
 from bodypad.outputs import create_backend  # noqa: E402
 from bodypad.pipeline import Pipeline  # noqa: E402
+from bodypad.stages import build_stages  # noqa: E402
 from bodypad.transports import open_source  # noqa: E402
 
 

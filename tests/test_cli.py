@@ -95,7 +95,7 @@ def test_verbose_flag_enables_debug_logging():
 
 
 def test_record_then_replay_reproduces_the_session(tmp_path):
-    from bodypad.recording import read_session
+    from bodypad.files.session import read_session
 
     session = tmp_path / "s.bpr"
     rec_summary, play_summary = tmp_path / "rec.json", tmp_path / "play.json"
@@ -120,8 +120,8 @@ def test_record_then_replay_reproduces_the_session(tmp_path):
 
 
 def test_recorder_killed_with_sigkill_leaves_a_readable_session(tmp_path):
+    from bodypad.files.session import read_session
     from bodypad.protocol import Framer
-    from bodypad.recording import read_session
 
     session = tmp_path / "killed.bpr"
     proc = subprocess.Popen([*BODYPAD, "record", "sim://still?sensors=10", "-o", str(session)],

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from bodypad.body_config import DEFAULT_BODY
 from bodypad.core.feature_catalog import FEATURES
 from bodypad.core.frames import Mount
+from bodypad.files.body_config import DEFAULT_BODY
 from bodypad.rules import profile_from_text, validate_files
 from bodypad.rules import schema as S
 
@@ -134,7 +134,7 @@ def test_full_profiles_in_profiles_md_pass_bodypad_validate(tmp_path):
 def test_the_learned_gesture_example_validates_beside_a_real_model(tmp_path):
     import numpy as np
 
-    from bodypad.analysis.gestures import FEATURE_JOINTS, GestureModel
+    from bodypad.learned.gestures import FEATURE_JOINTS, GestureModel
 
     section = _text(PROFILES_MD).split("## Learned gestures", 1)[1].split("\n## ", 1)[0]
     example = next(b for b in re.findall(r"^```\n(.*?)^```", section, flags=re.M | re.S) if "gestures:" in b)
@@ -274,7 +274,7 @@ def test_each_board_in_the_figure_points_its_axes_as_its_label_says():
 def test_body_configurations_in_the_docs_parse():
     import yaml
 
-    from bodypad.body_config import parse_body_config
+    from bodypad.files.body_config import parse_body_config
 
     blocks = [(path.name, block) for path in MARKDOWN
               for block in re.findall(r"^```\n(version: 1\n.*?)^```", _text(path), flags=re.M | re.S)]

@@ -6,12 +6,12 @@ import time
 
 import pytest
 
-from bodypad.cli import build_stages
 from bodypad.errors import RecordingError
-from bodypad.front_process import FrontProcessError
+from bodypad.files.session import SessionWriter
 from bodypad.outputs import create_backend
 from bodypad.pipeline import Pipeline
-from bodypad.recording import SessionWriter
+from bodypad.pipeline.split import FrontProcessError
+from bodypad.stages import build_stages
 from bodypad.stages.fusion import FusionStage
 from bodypad.transports import open_source
 from tests.sim.conftest import record

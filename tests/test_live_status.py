@@ -1,5 +1,5 @@
 """The run as a person sees it: the live panel in a real pseudo-terminal, the keys, plain lines in a pipe,
-and the first-run checks (`bodypad.live_status`, `bodypad.doctor`, `bodypad.terminal_keys`)."""
+and the first-run checks (`bodypad.cli.console`, `bodypad.cli.doctor`, `bodypad.cli.terminal_keys`)."""
 
 import json
 import os
@@ -16,11 +16,11 @@ import time
 import numpy as np
 import pytest
 
-from bodypad.body_config import DEFAULT_BODY
-from bodypad.calibration_file import save_calibration
+from bodypad.cli.doctor import SensorChecks
+from bodypad.cli.status_format import status_panel
 from bodypad.core.calibration import Calibration, SensorCalibration
-from bodypad.doctor import SensorChecks
-from bodypad.status_format import status_panel
+from bodypad.files.body_config import DEFAULT_BODY
+from bodypad.files.calibration import save_calibration
 
 BODYPAD = [sys.executable, "-m", "bodypad"]
 HOLD_PROFILE = """\
@@ -378,7 +378,7 @@ def test_calibrate_on_a_terminal_counts_down_in_place_one_line_per_step(tmp_path
 
 
 def test_key_reader_restores_the_terminal_when_the_run_fails():
-    from bodypad.terminal_keys import KeyReader
+    from bodypad.cli.terminal_keys import KeyReader
 
     master, slave = os.openpty()
     try:

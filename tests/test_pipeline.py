@@ -5,8 +5,8 @@ import threading
 import pytest
 
 from bodypad.pipeline import Pipeline, Tick
+from bodypad.pipeline.sensors import SensorTable
 from bodypad.protocol import Hello, Sample
-from bodypad.sensors import SensorTable
 from bodypad.transports import open_source
 
 FAST_SIM = "sim://still?speed=max&rate_hz=200&duration_s=1"
@@ -117,8 +117,8 @@ def test_sensor_table_staleness_rate_and_config():
 
 def test_the_sensor_table_stays_bounded_when_nobody_asks_for_the_rate():
     # a long full-speed replay with no status line: each sensor keeps about a window of arrival times
+    from bodypad.pipeline.sensors import _RECENT_MAX
     from bodypad.protocol import SampleColumns
-    from bodypad.sensors import _RECENT_MAX
 
     table = SensorTable()
     table.observe(Hello(1, 1, 16, 2000, 0, 200, (1, 0, 0), 7), 0.0)
@@ -164,8 +164,8 @@ def test_a_paced_source_that_keeps_up_gets_one_tick_per_chunk():
 def test_a_full_speed_replay_sends_what_a_replay_posed_per_chunk_sends(tmp_path):
     # The fps demo (calibration, walking, firing, sprinting, crouching, a jump) recorded, then replayed
     # at full speed through the fps profile: in 20 ms ticks (the default) and one tick per chunk.
-    from bodypad.cli import build_stages
     from bodypad.outputs import create_backend
+    from bodypad.stages import build_stages
     from tests.sim.conftest import record
 
     path = record("sim://fps-demo?speed=max&duration_s=57", tmp_path / "fps.bpr")

@@ -17,8 +17,7 @@ import pytest
 
 import bodypad
 from bodypad.errors import RecordingError
-from bodypad.protocol import Hello, ImuModel, Sample, encode_packet
-from bodypad.recording import (
+from bodypad.files.session import (
     CRC,
     FORMAT_VERSION,
     HEADER_FIXED,
@@ -29,7 +28,8 @@ from bodypad.recording import (
     encode_record,
     read_session,
 )
-from bodypad.transports.base import Chunk
+from bodypad.protocol import Hello, ImuModel, Sample, encode_packet
+from bodypad.protocol.chunk import Chunk
 
 SRC_DIR = Path(bodypad.__file__).resolve().parent.parent
 
@@ -315,8 +315,8 @@ def test_buffer_goes_to_the_os_once_the_oldest_record_is_50_ms_old(tmp_path):
 
 PRODUCER = r"""
 import struct, sys, time
-from bodypad.recording import SessionWriter
-from bodypad.transports.base import Chunk
+from bodypad.files.session import SessionWriter
+from bodypad.protocol.chunk import Chunk
 
 writer = SessionWriter(sys.argv[1], {"test": "sigkill"})
 print("ready", flush=True)

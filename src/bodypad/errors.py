@@ -30,6 +30,14 @@ class ImportFormatError(BodypadError):
     """A foreign recording (CSV) whose layout does not match the documented one."""
 
 
+class AnalysisError(BodypadError):
+    """An analysis input or a learned model that cannot be used as given (bad file, too little data)."""
+
+
+class CorrectionModelError(AnalysisError):
+    """A correction model file that cannot be read, or does not fit the body it is applied to."""
+
+
 class EndOfStream(Exception):
     """Raised by a finite source (replay, a timed simulation) when it has delivered everything.
 

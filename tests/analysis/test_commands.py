@@ -8,13 +8,12 @@ import json
 import numpy as np
 import pytest
 
-from bodypad import analysis_commands
 from bodypad.analysis.compare import load_reference
-from bodypad.analysis.correction import CorrectionModel
 from bodypad.analysis.errors import AnalysisError
-from bodypad.analysis.export import read_csv, write_csv
-from bodypad.analysis.track import PoseTrack, poses_from_session
+from bodypad.analysis.track import PoseTrack, poses_from_session, read_csv, write_csv
+from bodypad.cli import analysis as analysis_commands
 from bodypad.core.skeleton import JOINTS
+from bodypad.learned.correction import CorrectionModel
 
 
 def run(argv: list[str]) -> int:
@@ -82,8 +81,8 @@ def test_unknown_joint_is_an_argparse_error(poses_csv, tmp_path):
 
 
 def test_session_poses_through_the_pipeline(tmp_path):
+    from bodypad.files.session import SessionWriter
     from bodypad.pipeline import Pipeline
-    from bodypad.recording import SessionWriter
     from bodypad.transports import open_source
 
     url = "sim://fps-demo?speed=max&duration_s=3"
@@ -96,7 +95,7 @@ def test_session_poses_through_the_pipeline(tmp_path):
 
 
 def test_learn_gesture_command(tmp_path, fps_sim, capsys):
-    from bodypad.analysis.gestures import GestureModel
+    from bodypad.learned.gestures import GestureModel
 
     truth = fps_sim.truth(np.arange(0.0, 12.0, 0.02))
     poses = write_csv(PoseTrack.from_truth(truth), tmp_path / "g.csv")
@@ -120,7 +119,7 @@ def test_importing_the_analysis_modules_does_not_import_matplotlib():
     import sys
 
     code = ("import sys, bodypad.analysis.plots, bodypad.analysis.compare, bodypad.analysis.export, "
-            "bodypad.analysis.correction, bodypad.analysis.gestures, bodypad.analysis_commands; "
+            "bodypad.learned.correction, bodypad.learned.gestures, bodypad.cli.analysis; "
             "print('matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

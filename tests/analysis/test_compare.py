@@ -7,8 +7,8 @@ import pytest
 
 from bodypad.analysis.compare import Reference, compare, load_reference, umeyama
 from bodypad.analysis.errors import AnalysisError, ReferenceFormatError
-from bodypad.analysis.export import write_bvh, write_csv
-from bodypad.analysis.track import PoseTrack
+from bodypad.analysis.export import write_bvh
+from bodypad.analysis.track import PoseTrack, write_csv
 from bodypad.core import quat
 from bodypad.core.skeleton import JOINTS
 

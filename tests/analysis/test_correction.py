@@ -7,11 +7,12 @@ import time
 import numpy as np
 import pytest
 
-from bodypad.analysis.correction import CorrectionModel, CorrectionStage, from_local, to_local, train_correction
 from bodypad.analysis.errors import AnalysisError, CorrectionModelError
 from bodypad.core import quat
 from bodypad.core.pose import Pose
 from bodypad.core.skeleton import SEGMENT_INDEX, Skeleton
+from bodypad.learned.correction import CorrectionModel, from_local, to_local, train_correction
+from bodypad.stages.correction import CorrectionStage
 from bodypad.transports import open_source
 
 TRUE_BODY = Skeleton.from_height(1.75)
@@ -128,7 +129,7 @@ def test_stage_corrects_poses_and_measures_cost(scenes, trained):
 
 
 def test_heading_frame_is_a_rotation_taking_the_hip_line_to_left(scenes):
-    from bodypad.analysis.correction import heading_frame
+    from bodypad.learned.correction import heading_frame
 
     joints = scenes["tour"][1]
     frame = heading_frame(joints)

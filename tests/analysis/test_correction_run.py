@@ -15,11 +15,12 @@ import sys
 import numpy as np
 import pytest
 
-from bodypad.analysis.correction import CorrectionStage, train_correction
-from bodypad.cli import build_stages
 from bodypad.core.skeleton import Skeleton
+from bodypad.learned.correction import train_correction
 from bodypad.outputs import create_backend
 from bodypad.pipeline import Pipeline
+from bodypad.stages import build_stages
+from bodypad.stages.correction import CorrectionStage
 from bodypad.transports import open_source
 
 BODYPAD = [sys.executable, "-m", "bodypad"]
@@ -107,7 +108,7 @@ def _garbage(tmp_path):
 
 def _gesture_model(tmp_path):
     path = tmp_path / "gestures.npz"
-    from bodypad.analysis.gestures import GestureModel
+    from bodypad.learned.gestures import GestureModel
 
     m = GestureModel()
     m.add_example("x", np.random.default_rng(0).normal(size=(10, 12)))

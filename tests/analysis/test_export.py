@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from bodypad.analysis.errors import AnalysisError, ReferenceFormatError
-from bodypad.analysis.export import read_csv, write_bvh, write_csv
-from bodypad.analysis.track import PoseTrack
+from bodypad.analysis.export import write_bvh
+from bodypad.analysis.track import PoseTrack, read_csv, write_csv
 from bodypad.core.skeleton import JOINTS, SEGMENTS, Skeleton
 
 

@@ -13,21 +13,21 @@ import sys
 import numpy as np
 import pytest
 
-from bodypad.analysis.gestures import (
+from bodypad.analysis.track import PoseTrack
+from bodypad.core.pose import Pose
+from bodypad.events import Press, Tap
+from bodypad.learned.gestures import (
     GestureFeatures,
     GestureModel,
     add_examples,
     dtw_distances,
     scripted_waves,
 )
-from bodypad.analysis.track import PoseTrack
-from bodypad.cli import build_stages
-from bodypad.core.pose import Pose
-from bodypad.events import Press, Tap
 from bodypad.outputs import create_backend
 from bodypad.pipeline import Pipeline
 from bodypad.rules import load_profile
 from bodypad.rules.errors import ProfileError
+from bodypad.stages import build_stages
 from bodypad.transports import open_source
 
 IDLE = "{action: idle, duration_s: %s, blend_s: 0.6}"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bodypad.analysis.errors import AnalysisError
-from bodypad.analysis.gestures import GestureDetector, GestureModel, dtw_distance, pose_features
+from bodypad.learned.gestures import GestureDetector, GestureModel, dtw_distance, pose_features
 from bodypad.transports import open_source
 
 SWIPE = "{{action: swipe, hand: right, direction: left, swipe_s: {s}, duration_s: 1.2}}"

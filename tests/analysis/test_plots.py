@@ -7,8 +7,8 @@ import pytest
 
 from bodypad.analysis.compare import Reference, compare
 from bodypad.analysis.errors import AnalysisError
+from bodypad.files.session import SessionWriter
 from bodypad.pipeline import Pipeline
-from bodypad.recording import SessionWriter
 from bodypad.transports import open_source
 
 pytest.importorskip("matplotlib")

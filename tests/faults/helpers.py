@@ -9,9 +9,9 @@ from typing import Any
 
 import yaml
 
-from bodypad.cli import build_stages
 from bodypad.outputs import create_backend
 from bodypad.sim.placement import DEFAULT_PLACEMENT
+from bodypad.stages import build_stages
 from bodypad.transports import open_source
 
 BENCH = Path(__file__).resolve().parents[2] / "bench"
@@ -94,7 +94,7 @@ class Timeline:
 
 
 def fault_run(url: str, profile: Path) -> tuple[Any, list[Any], Timeline]:
-    """The source, the stages `bodypad.cli.build_stages` makes for `profile` with the simulator's ground-truth
+    """The source, the stages `bodypad.stages.build_stages` makes for `profile` with the simulator's ground-truth
     skeleton (fusion and skeleton replaced, no calibration needed) and the record output, then a timeline."""
     source = open_source(url)
     stages = build_stages(source, str(profile), None, truth_skeleton=True, backend=create_backend("record"))

@@ -3,7 +3,7 @@
 The framer's own properties (random bytes never raise, frames between garbage recovered, a long run
 without a delimiter) are in tests/protocol/test_framer.py; here the bursts hit the whole pipeline:
 the simulator's real frames with random bytes spliced into them (`CorruptBursts`, the soak
-benchmark's injector), through the stages `bodypad.cli.build_stages` makes for a profile (on the
+benchmark's injector), through the stages `bodypad.stages.build_stages` makes for a profile (on the
 simulator's ground-truth skeleton).
 """
 

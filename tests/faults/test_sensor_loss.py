@@ -1,15 +1,15 @@
 """Sensors that go silent: one stops and comes back, then all of them are lost for a second.
 
 The simulator's ``dropout=ID:T0-T1`` makes a sensor send nothing (no samples, HELLO or STATUS) and
-then resume; the stages are the ones `bodypad.cli.build_stages` makes for a profile, on the
+then resume; the stages are the ones `bodypad.stages.build_stages` makes for a profile, on the
 simulator's ground-truth skeleton (features, the rule engine, the output stage with its stall
 watchdog, on the record backend).
 """
 
 from __future__ import annotations
 
+from bodypad.cli.status_format import status_line
 from bodypad.pipeline import Pipeline
-from bodypad.status_format import status_line
 from tests.faults.helpers import RIGHT_FOREARM, SENSORS, fault_run, write_files
 
 RIGHT_HAND = {"right_hand.raised", "right_hand.height_above_head_m", "right_hand.elevation_deg"}

@@ -16,13 +16,13 @@ import time
 
 import pytest
 
+from bodypad.cli.status_format import status_line
 from bodypad.errors import EndOfStream
 from bodypad.events import Press
+from bodypad.files.session import SessionWriter, read_session
 from bodypad.outputs import OutputStage, create_backend
 from bodypad.pipeline import Pipeline
-from bodypad.recording import SessionWriter, read_session
 from bodypad.stages.fusion import FusionStage
-from bodypad.status_format import status_line
 from bodypad.transports import open_source
 from tests.outputs.helpers import ScriptStage
 from tests.transports.test_serial import pty_pair, repoint, write_all  # noqa: F401 (pty_pair is a fixture)

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from bodypad.core.feature_catalog import FEATURES
-from bodypad.rules.stage import FeatureTick
+from bodypad.pipeline.values import FeatureTick
 from bodypad.sim.scenario import read_scenario
-from bodypad.stages.features import FeaturesStage, TruthPoseStage
+from bodypad.stages.features import FeaturesStage
+from bodypad.stages.truth import TruthPoseStage
 from bodypad.transports import open_source
 
 LEAN_TOL_DEG = 0.5  # sway on top of the scripted lean

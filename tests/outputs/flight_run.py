@@ -46,8 +46,8 @@ def write_profile(directory: Path) -> Path:
 
 def run(profile: Path, open_backend: Callable[[str], Any], output: str | None = DEFAULT_OUTPUT) -> str:
     """Play the scenario through `profile`; backends come from `open_backend(name)`. The end reason."""
-    from bodypad.cli import build_stages
     from bodypad.pipeline import Pipeline
+    from bodypad.stages import build_stages
     from bodypad.transports import open_source
 
     source = open_source(SOURCE_URL)

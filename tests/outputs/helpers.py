@@ -14,8 +14,8 @@ from pathlib import Path
 
 from bodypad.pipeline import Tick
 from bodypad.protocol import Sample, encode_packet
+from bodypad.protocol.chunk import Chunk
 from bodypad.transports import open_source
-from bodypad.transports.base import Chunk
 
 HERE = Path(__file__).resolve().parent
 XCLIENT = HERE / "xclient.py"

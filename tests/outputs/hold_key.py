@@ -5,7 +5,7 @@
 The X11 signal tests run the real ``bodypad run`` (test_run_x11.py); under the VM's emulated CPU
 that command's start-up (numpy, scipy, the simulator: ~18 s alone) is too slow, so this builds the
 part that matters for a signal, the way ``bodypad run`` does: a `Pipeline` whose last stage is an
-`OutputStage`, with the command's own signal handling (`bodypad.cli._stop_on_signals`: SIGTERM
+`OutputStage`, with the command's own signal handling (`bodypad.cli.run._stop_on_signals`: SIGTERM
 and the first Ctrl-C stop the pipeline cleanly), on a tiny frame source (`TickSource`, 100 Hz).
 A stage presses KEY on the first tick and then emits nothing. Prints ``HOLDING`` when the press has
 been applied, and the run summary's reason as JSON when the run ends.
@@ -17,7 +17,7 @@ import json
 import sys
 from pathlib import Path
 
-from bodypad.cli import _stop_on_signals
+from bodypad.cli.run import _stop_on_signals
 from bodypad.events import Press
 from bodypad.outputs import OutputStage, create_backend
 from bodypad.pipeline import Pipeline

@@ -1,7 +1,7 @@
 """Per-rule output routing: each rule's events reach the backend it names, one backend per name, all released.
 
 On record backends (one per output name, each with that output's target names), through the real
-pipeline (`bodypad.cli.build_stages`) and through `OutputStage` alone. The same routing into a
+pipeline (`bodypad.stages.build_stages`) and through `OutputStage` alone. The same routing into a
 real X server: tests/outputs/test_run_x11.py; into the kernel's devices: test_uinput.py.
 """
 
@@ -12,14 +12,14 @@ import time
 
 import pytest
 
-from bodypad.cli import build_stages
 from bodypad.events import Neutral, Press, SetAxis
 from bodypad.outputs import OutputStage, UnknownTargetError, target_set
 from bodypad.outputs.record import RecordBackend
 from bodypad.pipeline import Pipeline
+from bodypad.pipeline.values import FeatureTick
 from bodypad.rules import RulesStage, load_profile, make_frame
 from bodypad.rules.engine import output_routes
-from bodypad.rules.stage import FeatureTick
+from bodypad.stages import build_stages
 from bodypad.transports import open_source
 from tests.outputs import flight_run
 from tests.outputs.helpers import ScriptStage

@@ -128,8 +128,8 @@ class RaiseWhenHeld:
 
 def test_an_exception_in_a_stage_of_the_real_pipeline_releases_w_within_100_ms(walk_early, fps_calibration,
                                                                                 x_observer):
-    from bodypad.cli import build_stages
     from bodypad.pipeline import Pipeline
+    from bodypad.stages import build_stages
     from bodypad.transports import open_source
 
     source = open_source(f"sim://{walk_early}?{SIM_RATE}")

@@ -220,7 +220,7 @@ SIGNAL_RELEASE_WITHIN_S = 0.5
 
 
 def test_sigterm_while_w_is_held_releases_it_on_the_uinput_keyboard():
-    # SIGINT takes the same path (bodypad.cli._stop_on_signals) and is tested against X11; one
+    # SIGINT takes the same path (bodypad.cli.run._stop_on_signals) and is tested against X11; one
     # interpreter start-up under emulation costs ~6 s, so only SIGTERM is repeated here.
     signum = signal.SIGTERM
     import evdev

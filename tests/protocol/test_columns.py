@@ -11,6 +11,7 @@ import random
 import numpy as np
 import pytest
 
+from bodypad.pipeline.sensors import SensorTable
 from bodypad.protocol import Decoded, Framer, Hello, Sample, SampleColumns, Status, encode_packet
 from bodypad.protocol import columns as columns_module
 from bodypad.protocol import sequence as sequence_module
@@ -20,7 +21,6 @@ from bodypad.protocol.crc import crc16_ccitt_false
 from bodypad.protocol.framing import MAX_ENCODED_FRAME, decode_encoded_frame, encode_raw_frame
 from bodypad.protocol.packets import HEADER, PacketType
 from bodypad.protocol.sequence import SequenceStats, observe_sequences
-from bodypad.sensors import SensorTable
 from tests.protocol.test_framer import feed_in_chunks
 from tests.protocol.vectors import bad_frames, golden_frames, packet_from_fields
 
@@ -561,7 +561,7 @@ def test_observe_sequences_matches_observe_per_sample(seed, walk):
 
 @pytest.fixture(params=["grouped", "loop"])
 def table_path(request, monkeypatch):
-    import bodypad.sensors as sensors_module
+    import bodypad.pipeline.sensors as sensors_module
 
     monkeypatch.setattr(sensors_module, "_LOOP_BELOW", 0 if request.param == "grouped" else 10**9)
     return request.param

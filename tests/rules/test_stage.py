@@ -4,7 +4,8 @@ import pytest
 
 from bodypad.errors import UsageError
 from bodypad.events import Neutral, Press
-from bodypad.rules import SHIPPED, FeatureTick, RulesStage, load_profile, make_frame, shipped_profile
+from bodypad.pipeline.values import FeatureTick
+from bodypad.rules import SHIPPED, RulesStage, load_profile, make_frame, shipped_profile
 
 
 def test_stage_runs_a_profile_file_and_always_returns_a_list(tmp_path):

@@ -35,7 +35,7 @@ def drain(url: str):
 
 def record(url: str, path: Path) -> Path:
     """Drain the finite sim:// URL `url` into the session file `path` (with its sensor names); returns `path`."""
-    from bodypad.recording import SessionWriter
+    from bodypad.files.session import SessionWriter
 
     source, chunks = drain(url)
     with SessionWriter(path, {"sensor_names": {str(k): v for k, v in source.sensor_names.items()}}) as writer:

@@ -5,11 +5,11 @@ import argparse
 import numpy as np
 import pytest
 
-from bodypad.body_config import DEFAULT_BODY, BodyConfigError, load_body_config, parse_body_config
-from bodypad.calibrate_command import add_parser, cmd_calibrate
-from bodypad.calibration_file import CalibrationFileError, load_calibration, save_calibration
+from bodypad.cli.calibrate import add_parser, cmd_calibrate
 from bodypad.core.calibration import Calibration, SensorCalibration
 from bodypad.errors import BodypadError
+from bodypad.files.body_config import DEFAULT_BODY, BodyConfigError, load_body_config, parse_body_config
+from bodypad.files.calibration import CalibrationFileError, load_calibration, save_calibration
 
 
 def test_default_is_the_papers_ten_sensor_placement():

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from bodypad.body_config import parse_body_config
 from bodypad.core import quat as Q
 from bodypad.core.kinematics import forward_from_offsets, inverse_kinematics, joints_from_support, rotate
 from bodypad.core.rom import DEFAULT_LIMITS, SHOULDER_TWIST_AAOS_DEG, apply_rom, joint_angles_deg, twist_angles_deg
 from bodypad.core.skeleton import JOINT_INDEX, JOINTS, SEGMENT_INDEX, Skeleton, forward_kinematics
+from bodypad.files.body_config import parse_body_config
 
 SK = Skeleton.from_height(1.75)
 REST = SK.rest_vectors_m

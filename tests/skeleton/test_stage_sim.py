@@ -88,7 +88,7 @@ def test_steps_detected_and_walking_stops_within_one_step(run):
 
 def test_recenter_turns_the_body_to_face_x(run):
     source, stage, poses, _ = run
-    from bodypad.stages.fusion import Orientations
+    from bodypad.pipeline.values import Orientations
 
     sensor_q = source.simulation.truth(np.array([29.0])).sensor_quat[0]
     last_q = {i: Q.normalize(np.array(q)) for i, q in enumerate(sensor_q)}

@@ -5,20 +5,20 @@ stages on a simulated walk, against the simulator's heel strikes."""
 import numpy as np
 import pytest
 
-from bodypad.body_config import BodyConfig, BodyConfigError, SensorBinding, parse_body_config
 from bodypad.core.frames import Mount
 from bodypad.core.steps import StepSource
 from bodypad.core.steps_foot import FootStepDetector, FootStepParams
 from bodypad.core.steps_trunk import TrunkStepDetector, TrunkStepParams
+from bodypad.files.body_config import BodyConfig, BodyConfigError, SensorBinding, parse_body_config
+from bodypad.files.session import SessionWriter
 from bodypad.pipeline import Pipeline
 from bodypad.protocol import Hello, Sample, Scale, encode_packet
-from bodypad.recording import SessionWriter
+from bodypad.protocol.chunk import Chunk
 from bodypad.sim.placement import FOOT_PLACEMENT, LOWER_BACK_PLACEMENT, PAPER_PLACEMENT
 from bodypad.sim.simulation import Simulation
 from bodypad.stages import pose_stages
 from bodypad.stages.fusion import FusionStage
 from bodypad.transports import open_source
-from bodypad.transports.base import Chunk
 from tests.skeleton.helpers import Keep
 
 RATE_HZ = 100.0

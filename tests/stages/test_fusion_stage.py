@@ -7,13 +7,13 @@ import pytest
 
 from bodypad.core import quat
 from bodypad.core.frames import Mount
+from bodypad.files.session import SessionWriter
 from bodypad.pipeline import Pipeline
 from bodypad.protocol import Hello, Sample, Scale, encode_packet
+from bodypad.protocol.chunk import Chunk
 from bodypad.protocol.timebase import DeviceClock
-from bodypad.recording import SessionWriter
 from bodypad.stages.fusion import FusionStage
 from bodypad.transports import open_source
-from bodypad.transports.base import Chunk
 from tests.sim.conftest import drain
 
 
@@ -94,8 +94,8 @@ def test_device_clock_unwraps_32_bit_microseconds():
 def _ticks(url, per_tick):
     """The source's chunks decoded and grouped `per_tick` chunks to a tick, as the pipeline hands them on."""
     from bodypad.pipeline import Tick
+    from bodypad.pipeline.sensors import SensorTable
     from bodypad.protocol import Framer
-    from bodypad.sensors import SensorTable
 
     _, chunks = drain(url)
     framer, table = Framer(), SensorTable()
@@ -213,7 +213,7 @@ def test_packed_values_unpack_equal_in_the_same_order():
 
 def test_earlier_samples_of_a_restarted_node_are_timed_by_its_new_clock():
     from bodypad.pipeline import Tick
-    from bodypad.sensors import SensorTable
+    from bodypad.pipeline.sensors import SensorTable
 
     def sample(i, t_us):
         return Sample(5, i, t_us, (0, 0, 2048 + i), (1, 2, 3 + i))

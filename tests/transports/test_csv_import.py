@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from bodypad.errors import ImportFormatError
+from bodypad.files.csv_import import import_csv
 from bodypad.protocol import Framer, Hello, ImuModel, Sample
 from bodypad.protocol.scaling import STANDARD_GRAVITY_M_S2, Scale, counts_for
-from bodypad.transports.csv_import import import_csv
 
 AXES = "xyz"
 

@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 
 from bodypad.errors import EndOfStream, RecordingError, SourceURLError, TransportError
+from bodypad.files.session import SessionWriter
 from bodypad.protocol import Framer, Hello, ImuModel, Sample, Status, encode_packet
-from bodypad.recording import SessionWriter
+from bodypad.protocol.chunk import Chunk
 from bodypad.transports import open_source
-from bodypad.transports.base import Chunk
 from bodypad.transports.replay import ReplayTransport
 
 #: Paced replay must deliver each chunk within this much of its due time (host scheduling noise).

@@ -144,7 +144,7 @@ def test_frame_json_matches_the_pipeline_pose(server):
 
 def test_add_viewer_shows_real_features_and_rule_states(server):
     """With the real features, rules and output stages (profile fps, dry-run output) after the pose."""
-    from bodypad.cli import build_stages
+    from bodypad.stages import build_stages
 
     source = open_source("sim://fps-demo?speed=max")
     stages = build_stages(source, "fps", "record", truth_skeleton=True)

@@ -2,19 +2,13 @@
 
 from __future__ import annotations
 
-from bodypad.errors import BodypadError
+from bodypad.errors import AnalysisError, CorrectionModelError
 
-
-class AnalysisError(BodypadError):
-    """An analysis input that cannot be used as given (bad file, too little data, missing stage)."""
+__all__ = ["AnalysisError", "CorrectionModelError", "MissingDependencyError", "ReferenceFormatError"]
 
 
 class ReferenceFormatError(AnalysisError):
     """A reference file (joint CSV or BVH) whose layout does not match the documented one."""
-
-
-class CorrectionModelError(AnalysisError):
-    """A correction model file that cannot be read, or does not fit the body it is applied to."""
 
 
 class MissingDependencyError(AnalysisError):

@@ -26,7 +26,7 @@ the split between Z and Y is arbitrary but the rotation, hence every position, i
 
 CSV: one row per frame, ``t_s``, then ``{joint}_x_m, _y_m, _z_m`` for the 15 joints (world z-up,
 metres) and ``{segment}_qw, _qx, _qy, _qz`` for the 14 segments (scalar-first, segment->world); a
-first comment line names the frame and units. `read_csv` reads it back into a `PoseTrack`.
+first comment line names the frame and units. `bodypad.analysis.track` writes and reads it (`write_csv`, `read_csv`).
 """
 
 from __future__ import annotations
@@ -39,10 +39,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from bodypad.analysis.errors import AnalysisError, ReferenceFormatError
+from bodypad.analysis.errors import AnalysisError
 from bodypad.analysis.track import PoseTrack
 from bodypad.core import quat
-from bodypad.core.skeleton import JOINTS, SEGMENT_INDEX, SEGMENT_NAMES, SEGMENTS, Skeleton
+from bodypad.core.skeleton import JOINTS, SEGMENT_INDEX, SEGMENTS, Skeleton
 
 Array = NDArray[np.float64]
 
@@ -53,11 +53,6 @@ ROOT_SEGMENT = "left_pelvis"
 ROOT_NAME = "pelvis"
 EULER_ORDER = "ZXY"
 UNITS_M = {"m": 1.0, "cm": 0.01, "mm": 0.001}
-CSV_MAGIC = "# bodypad poses"
-CSV_HEADER_COMMENT = (CSV_MAGIC + ": world frame z-up (x forward, y left); t_s seconds; joint positions metres; "
-                      "segment quaternions scalar-first (w, x, y, z), segment to world")
-
-
 def bvh_nodes() -> list[tuple[str, int, int, int | None]]:
     """The BVH joints in file order: (name, parent node index (-1 root), segment index or -1 for the root,
     index of the segment whose rest vector is the OFFSET, or None for offset zero)."""
@@ -182,60 +177,3 @@ def write_bvh(track: PoseTrack, path: str | Path, skeleton: Skeleton | None = No
     except OSError as exc:
         raise AnalysisError(f"cannot write {p}: {exc.strerror} (choose a writable path)") from exc
     return p
-
-
-def csv_columns() -> list[str]:
-    """The pose CSV's column names (see the module docstring)."""
-    cols = ["t_s"]
-    cols += [f"{j}_{a}_m" for j in JOINTS for a in "xyz"]
-    cols += [f"{s}_q{c}" for s in SEGMENT_NAMES for c in "wxyz"]
-    return cols
-
-
-def write_csv(track: PoseTrack, path: str | Path) -> Path:
-    """Write `track` as a pose CSV at `path`: t_s, joint positions (m), segment quaternions."""
-    p = Path(path)
-    n = len(track)
-    data = np.concatenate([track.t_s[:, None], track.joint_m.reshape(n, -1), track.segment_quat.reshape(n, -1)],
-                          axis=1)
-    try:
-        with p.open("w", encoding="ascii", newline="") as f:
-            f.write(CSV_HEADER_COMMENT + "\n")
-            f.write(",".join(csv_columns()) + "\n")
-            np.savetxt(f, data, fmt="%.10g", delimiter=",")
-    except OSError as exc:
-        raise AnalysisError(f"cannot write {p}: {exc.strerror} (choose a writable path)") from exc
-    return p
-
-
-def is_pose_csv(path: str | Path) -> bool:
-    """True when `path` starts with the pose CSV's comment line (as `write_csv` writes it)."""
-    try:
-        with Path(path).open("r", encoding="utf-8", errors="replace") as f:
-            return f.readline().startswith(CSV_MAGIC)
-    except OSError:
-        return False
-
-
-def read_csv(path: str | Path) -> PoseTrack:
-    """Read a pose CSV written by `write_csv` back into a `PoseTrack`."""
-    p = Path(path)
-    try:
-        with p.open("r", encoding="utf-8") as f:
-            first = f.readline()
-            header = f.readline().strip().split(",")
-            if not first.startswith(CSV_MAGIC) or header != csv_columns():
-                raise ReferenceFormatError(f"{p}: not a pose CSV (expected the header `bodypad export --csv` "
-                                           "writes)")
-            data = np.loadtxt(f, delimiter=",", ndmin=2)
-    except OSError as exc:
-        raise AnalysisError(f"cannot read {p}: {exc.strerror} (check the path)") from exc
-    except ValueError as exc:
-        raise ReferenceFormatError(f"{p}: not a pose CSV ({exc}); write one with `bodypad export --csv`") from exc
-    if data.shape[0] == 0 or data.shape[1] != len(csv_columns()):
-        raise ReferenceFormatError(f"{p}: a pose CSV with no rows or the wrong number of columns "
-                                   "(write it again with `bodypad export --csv`)")
-    n = data.shape[0]
-    nj = len(JOINTS) * 3
-    return PoseTrack(data[:, 0], data[:, 1:1 + nj].reshape(n, len(JOINTS), 3),
-                     data[:, 1 + nj:].reshape(n, len(SEGMENTS), 4))

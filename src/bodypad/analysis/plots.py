@@ -81,9 +81,9 @@ def plot_joints(track: PoseTrack, path: str | Path, joints: Sequence[str] = DEFA
 def session_signals(path: str | Path) -> dict[int, dict[str, np.ndarray]]:
     """Per sensor id: ``t_s`` (N,) host seconds, ``acc_m_s2`` (N, 3), ``gyr_rad_s`` (N, 3), decoded from a
     session file with each sensor's HELLO ranges (samples before the first HELLO are skipped)."""
+    from bodypad.files.session import read_session
     from bodypad.protocol import Framer, Hello, Sample
     from bodypad.protocol.scaling import Scale
-    from bodypad.recording import read_session
 
     framer = Framer()
     scales: dict[int, Scale] = {}
@@ -107,7 +107,7 @@ def session_signals(path: str | Path) -> dict[int, dict[str, np.ndarray]]:
 
 def plot_sensors(session_path: str | Path, path: str | Path, sensors: Sequence[int] | None = None) -> Path:
     """Write a figure of each sensor's raw accelerometer and gyroscope signals from a session file."""
-    from bodypad.recording import read_session
+    from bodypad.files.session import read_session
 
     signals = session_signals(session_path)
     names = read_session(session_path).sensor_names

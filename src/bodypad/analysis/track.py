@@ -21,9 +21,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
-from bodypad.analysis.errors import AnalysisError
+from bodypad.analysis.errors import AnalysisError, ReferenceFormatError
 from bodypad.core import quat
-from bodypad.core.skeleton import JOINTS, SEGMENTS
+from bodypad.core.skeleton import JOINTS, SEGMENT_NAMES, SEGMENTS
 
 Array = NDArray[np.float64]
 
@@ -184,7 +184,7 @@ def poses_from_session(path: str | Path, *, filter_name: str | None = None, body
 def _session_span_s(path: Path, start_s: float | None, end_s: float | None) -> tuple[float, float] | None:
     """(first chunk time played, seconds played) of a .bpr session's replay window; None for other files
     or an empty window."""
-    from bodypad.recording import RecordingError, read_session
+    from bodypad.files.session import RecordingError, read_session
 
     try:
         times = [chunk.t_s for chunk in read_session(path).chunks()]
@@ -199,7 +199,6 @@ def _session_span_s(path: Path, start_s: float | None, end_s: float | None) -> t
 
 def load_track(path: str | Path, **session_options: Any) -> PoseTrack:
     """A track from a pose CSV (written by `export.write_csv`) or a session / raw CSV import (posed by the pipeline)."""
-    from bodypad.analysis.export import is_pose_csv, read_csv
 
     p = Path(path)
     if is_pose_csv(p):
@@ -215,3 +214,66 @@ def stack_joints(names: Sequence[str]) -> list[int]:
             raise AnalysisError(f"unknown joint {name!r}; joints are: {', '.join(JOINTS)}")
         out.append(JOINTS.index(name))
     return out
+
+
+# -- the pose CSV (the format `bodypad export --csv` writes; see `bodypad.analysis.export`) --------------
+CSV_MAGIC = "# bodypad poses"
+CSV_HEADER_COMMENT = (CSV_MAGIC + ": world frame z-up (x forward, y left); t_s seconds; joint positions metres; "
+                      "segment quaternions scalar-first (w, x, y, z), segment to world")
+
+
+def csv_columns() -> list[str]:
+    """The pose CSV's column names (see the module docstring)."""
+    cols = ["t_s"]
+    cols += [f"{j}_{a}_m" for j in JOINTS for a in "xyz"]
+    cols += [f"{s}_q{c}" for s in SEGMENT_NAMES for c in "wxyz"]
+    return cols
+
+
+def write_csv(track: PoseTrack, path: str | Path) -> Path:
+    """Write `track` as a pose CSV at `path`: t_s, joint positions (m), segment quaternions."""
+    p = Path(path)
+    n = len(track)
+    data = np.concatenate([track.t_s[:, None], track.joint_m.reshape(n, -1), track.segment_quat.reshape(n, -1)],
+                          axis=1)
+    try:
+        with p.open("w", encoding="ascii", newline="") as f:
+            f.write(CSV_HEADER_COMMENT + "\n")
+            f.write(",".join(csv_columns()) + "\n")
+            np.savetxt(f, data, fmt="%.10g", delimiter=",")
+    except OSError as exc:
+        raise AnalysisError(f"cannot write {p}: {exc.strerror} (choose a writable path)") from exc
+    return p
+
+
+def is_pose_csv(path: str | Path) -> bool:
+    """True when `path` starts with the pose CSV's comment line (as `write_csv` writes it)."""
+    try:
+        with Path(path).open("r", encoding="utf-8", errors="replace") as f:
+            return f.readline().startswith(CSV_MAGIC)
+    except OSError:
+        return False
+
+
+def read_csv(path: str | Path) -> PoseTrack:
+    """Read a pose CSV written by `write_csv` back into a `PoseTrack`."""
+    p = Path(path)
+    try:
+        with p.open("r", encoding="utf-8") as f:
+            first = f.readline()
+            header = f.readline().strip().split(",")
+            if not first.startswith(CSV_MAGIC) or header != csv_columns():
+                raise ReferenceFormatError(f"{p}: not a pose CSV (expected the header `bodypad export --csv` "
+                                           "writes)")
+            data = np.loadtxt(f, delimiter=",", ndmin=2)
+    except OSError as exc:
+        raise AnalysisError(f"cannot read {p}: {exc.strerror} (check the path)") from exc
+    except ValueError as exc:
+        raise ReferenceFormatError(f"{p}: not a pose CSV ({exc}); write one with `bodypad export --csv`") from exc
+    if data.shape[0] == 0 or data.shape[1] != len(csv_columns()):
+        raise ReferenceFormatError(f"{p}: a pose CSV with no rows or the wrong number of columns "
+                                   "(write it again with `bodypad export --csv`)")
+    n = data.shape[0]
+    nj = len(JOINTS) * 3
+    return PoseTrack(data[:, 0], data[:, 1:1 + nj].reshape(n, len(JOINTS), 3),
+                     data[:, 1 + nj:].reshape(n, len(SEGMENTS), 4))

@@ -30,11 +30,33 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Any, NamedTuple
 
 NUMBER = "number"
 BOOL = "bool"
 EVENT = "event"
 KINDS = (NUMBER, BOOL, EVENT)
+
+
+class Feature(NamedTuple):
+    """One feature's value this tick and whether it is trustworthy (see `bodypad.rules.frame`)."""
+
+    value: float | int | bool
+    fresh: bool = True
+
+
+#: One tick's features, name -> `Feature` (or any ``(value, fresh)`` pair): the rule engine's input.
+FeatureFrame = Mapping[str, Feature | tuple[Any, bool]]
+
+#: Feature names of a learned gesture NAME declared under a profile's ``gestures``: an event when it is
+#: recognised, and a number, its distance to the nearest example in units of its rejection threshold.
+GESTURE_PREFIX = "gesture."
+GESTURE_DISTANCE_SUFFIX = "_distance"
+
+
+def gesture_feature_kind(name: str) -> str:
+    """The kind of a learned-gesture feature name: ``number`` for ``gesture.NAME_distance``, else ``event``."""
+    return NUMBER if name.endswith(GESTURE_DISTANCE_SUFFIX) else EVENT
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,7 +1,7 @@
 """Posture features: every feature of `bodypad.core.feature_catalog`, computed from one `Pose`.
 
 `compute_features(pose, state, params)` returns this tick's frame (feature name ->
-`FeatureValue(value, fresh)`, exactly the catalogue's names) and the state to pass on the next tick
+`Feature(value, fresh)`, exactly the catalogue's names) and the state to pass on the next tick
 (the previous hand positions for the swipe velocity, swipe strokes, the raised-hand hysteresis).
 Pure: no clock, no I/O; time comes from `Pose.t_s` (seconds, source clock).
 
@@ -53,6 +53,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from bodypad.core.feature_catalog import Feature
 from bodypad.core.pose import Pose
 from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
 
@@ -126,13 +127,6 @@ _PELVIS = (_fresh_index("left_pelvis"), _fresh_index("right_pelvis"))
 _THIGHS = (_LEFT.thigh, _RIGHT.thigh)
 _J_CHEST, _J_HEAD = _J["chest"], _J["head"]
 _DOWN = (0.0, 0.0, -1.0)
-
-
-class FeatureValue(NamedTuple):
-    """One feature's value this tick and whether it can be trusted (`bodypad.rules.frame.Feature` shape)."""
-
-    value: float | int | bool
-    fresh: bool
 
 
 @dataclass(frozen=True, slots=True)
@@ -333,13 +327,13 @@ def _mean_heading_deg(quats: Sequence[Vector], indices: Iterable[int]) -> float:
 
 
 # --------------------------------------------------------------------------------------- features
-#: ``_tuple_new(FeatureValue, (value, fresh))`` is what ``FeatureValue(value, fresh)`` runs, without the call
+#: ``_tuple_new(Feature, (value, fresh))`` is what ``Feature(value, fresh)`` runs, without the call
 #: of the named tuple's Python-level ``__new__`` (a frame holds some 35 of them, every tick).
 _tuple_new = tuple.__new__
 
 
 def compute_features(pose: Pose, state: FeatureState | None = None,
-                     params: FeatureParams | None = None) -> tuple[dict[str, FeatureValue], FeatureState]:
+                     params: FeatureParams | None = None) -> tuple[dict[str, Feature], FeatureState]:
     """Every catalogue feature for `pose`, and the state for the next tick (module docstring)."""
     state = state if state is not None else FeatureState()
     p = params if params is not None else FeatureParams()
@@ -369,14 +363,14 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
     head_ok = ok[_HEAD] and chest_ok
     yaw, hpitch, hroll = zyx_deg(_relative(quat[_CHEST], quat[_HEAD]))
 
-    out: dict[str, FeatureValue] = {  # filled in catalogue order
-        "torso.lean_roll_deg": _tuple_new(FeatureValue, (roll - n.lean_roll_deg, chest_ok)),
-        "torso.lean_pitch_deg": _tuple_new(FeatureValue, (pitch - n.lean_pitch_deg, chest_ok)),
-        "torso.twist_deg": _tuple_new(FeatureValue, (wrap_deg(twist - n.twist_deg), twist_ok)),
-        "torso.turn_rate_deg_s": _tuple_new(FeatureValue, (math.degrees(rate_z), chest_ok)),
-        "head.yaw_deg": _tuple_new(FeatureValue, (wrap_deg(yaw - n.head_yaw_deg), head_ok)),
-        "head.pitch_deg": _tuple_new(FeatureValue, (hpitch - n.head_pitch_deg, head_ok)),
-        "head.roll_deg": _tuple_new(FeatureValue, (wrap_deg(hroll - n.head_roll_deg), head_ok)),
+    out: dict[str, Feature] = {  # filled in catalogue order
+        "torso.lean_roll_deg": _tuple_new(Feature, (roll - n.lean_roll_deg, chest_ok)),
+        "torso.lean_pitch_deg": _tuple_new(Feature, (pitch - n.lean_pitch_deg, chest_ok)),
+        "torso.twist_deg": _tuple_new(Feature, (wrap_deg(twist - n.twist_deg), twist_ok)),
+        "torso.turn_rate_deg_s": _tuple_new(Feature, (math.degrees(rate_z), chest_ok)),
+        "head.yaw_deg": _tuple_new(Feature, (wrap_deg(yaw - n.head_yaw_deg), head_ok)),
+        "head.pitch_deg": _tuple_new(Feature, (hpitch - n.head_pitch_deg, head_ok)),
+        "head.roll_deg": _tuple_new(Feature, (wrap_deg(hroll - n.head_roll_deg), head_ok)),
     }
 
     # hands ---------------------------------------------------------------------------------
@@ -399,45 +393,45 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
         hands.append(hand)
         elevation = _angle_deg((elbow[0] - shoulder[0], elbow[1] - shoulder[1], elbow[2] - shoulder[2]), _DOWN)
         names = s.hand
-        out[names.height_above_head_m] = _tuple_new(FeatureValue, (above_head, above_ok))
-        out[names.height_above_shoulder_m] = _tuple_new(FeatureValue, (height, arm_ok))
-        out[names.raised] = _tuple_new(FeatureValue, (raised, above_ok))
-        out[names.elevation_deg] = _tuple_new(FeatureValue, (elevation, arm_ok))
-        out[names.forward_reach_m] = _tuple_new(FeatureValue, (reach, arm_ok))
-        out[names.swipe_velocity_m_s] = _tuple_new(FeatureValue, (hand.velocity_m_s, arm_ok))
-        out[names.swipe_left] = _tuple_new(FeatureValue, (count_left, arm_ok))
-        out[names.swipe_right] = _tuple_new(FeatureValue, (count_right, arm_ok))
+        out[names.height_above_head_m] = _tuple_new(Feature, (above_head, above_ok))
+        out[names.height_above_shoulder_m] = _tuple_new(Feature, (height, arm_ok))
+        out[names.raised] = _tuple_new(Feature, (raised, above_ok))
+        out[names.elevation_deg] = _tuple_new(Feature, (elevation, arm_ok))
+        out[names.forward_reach_m] = _tuple_new(Feature, (reach, arm_ok))
+        out[names.swipe_velocity_m_s] = _tuple_new(Feature, (hand.velocity_m_s, arm_ok))
+        out[names.swipe_left] = _tuple_new(Feature, (count_left, arm_ok))
+        out[names.swipe_right] = _tuple_new(Feature, (count_right, arm_ok))
     both_arms = (chest_ok and ok[_LEFT.upper_arm] and ok[_LEFT.forearm]
                  and ok[_RIGHT.upper_arm] and ok[_RIGHT.forearm])
     distance = _norm(_diff(joint[_LEFT.wrist], joint[_RIGHT.wrist]))
-    out["hands.distance_m"] = _tuple_new(FeatureValue, (distance, both_arms))
+    out["hands.distance_m"] = _tuple_new(Feature, (distance, both_arms))
 
     # legs and gait -------------------------------------------------------------------------
     gait = pose.gait
     legs_ok = ok[_LEFT.thigh] and ok[_LEFT.shin] and ok[_RIGHT.thigh] and ok[_RIGHT.shin]
     if gait is None:
         for s in (_LEFT, _RIGHT):
-            out[s.step] = _tuple_new(FeatureValue, (0, False))
-            out[s.stance] = _tuple_new(FeatureValue, (False, False))
-        out["gait.walking"] = _tuple_new(FeatureValue, (False, False))
-        out["gait.cadence_steps_min"] = _tuple_new(FeatureValue, (0.0, False))
+            out[s.step] = _tuple_new(Feature, (0, False))
+            out[s.stance] = _tuple_new(Feature, (False, False))
+        out["gait.walking"] = _tuple_new(Feature, (False, False))
+        out["gait.cadence_steps_min"] = _tuple_new(Feature, (0.0, False))
         gait_ok = False
     else:
         # Steps from foot or trunk sensors (`GaitState.source`) are as good as those sensors' data.
         by_sensors = gait.source != "legs"
         for s, leg in ((_LEFT, gait.left), (_RIGHT, gait.right)):
             leg_ok = gait.sensors_fresh if by_sensors else ok[s.thigh] and ok[s.shin]
-            out[s.step] = _tuple_new(FeatureValue, (len(leg.heel_strikes_s), leg_ok))
-            out[s.stance] = _tuple_new(FeatureValue, (leg.phase == "stance", leg_ok))
+            out[s.step] = _tuple_new(Feature, (len(leg.heel_strikes_s), leg_ok))
+            out[s.stance] = _tuple_new(Feature, (leg.phase == "stance", leg_ok))
         gait_ok = gait.sensors_fresh if by_sensors else legs_ok
-        out["gait.walking"] = _tuple_new(FeatureValue, (bool(gait.walking), gait_ok))
+        out["gait.walking"] = _tuple_new(Feature, (bool(gait.walking), gait_ok))
         cadence = float(gait.cadence_steps_min)
-        out["gait.cadence_steps_min"] = _tuple_new(FeatureValue, (cadence if math.isfinite(cadence) else 0.0, gait_ok))
+        out["gait.cadence_steps_min"] = _tuple_new(Feature, (cadence if math.isfinite(cadence) else 0.0, gait_ok))
     crouch = min(_bend_deg(joint[_LEFT.hip], joint[_LEFT.knee], joint[_LEFT.ankle]),
                  _bend_deg(joint[_RIGHT.hip], joint[_RIGHT.knee], joint[_RIGHT.ankle]))
-    out["body.crouch_deg"] = _tuple_new(FeatureValue, (crouch, legs_ok))
+    out["body.crouch_deg"] = _tuple_new(Feature, (crouch, legs_ok))
     airborne = gait is not None and gait.left.phase == "swing" and gait.right.phase == "swing"
-    out["body.airborne"] = _tuple_new(FeatureValue, (airborne, gait_ok))
+    out["body.airborne"] = _tuple_new(Feature, (airborne, gait_ok))
 
     absolute = NeutralPosture(roll, pitch, twist, yaw, hpitch, hroll)
     return out, FeatureState(t_s, n, absolute, hands[0], hands[1])

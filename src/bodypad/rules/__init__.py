@@ -7,7 +7,7 @@
 - `Engine(profile).update(frame, t_s) -> [InputEvent]`: one tick; `state()` for the viewer;
 - `LiveEngine(path)` / `ProfileWatcher(path)`: hot reload that keeps the last good version;
 - `Feature` / `FeatureFrame` / `make_frame`: what the features stage hands the engine;
-- `RulesStage` / `FeatureTick`: the engine as a pipeline stage; `shipped_profile(name)` finds the
+- `RulesStage`: the engine as a pipeline stage (it takes `bodypad.pipeline.FeatureTick`); `shipped_profile(name)` finds the
   shipped fps/flight/powerpoint profiles.
 
 The profile format is documented with examples in docs/profiles.md.
@@ -19,11 +19,11 @@ from bodypad.rules.frame import Feature, FeatureFrame, make_frame
 from bodypad.rules.handlers import AxisHandler, DigitalHandler, MouseHandler, compile_rule
 from bodypad.rules.model import Profile
 from bodypad.rules.shipped import SHIPPED, shipped_profile
-from bodypad.rules.stage import FeatureTick, RulesStage
+from bodypad.rules.stage import RulesStage
 from bodypad.rules.validate import load_profile, profile_from_text, validate_files
 from bodypad.rules.watcher import LiveEngine, ProfileWatcher, Reload
 
-__all__ = ["SHIPPED", "AxisHandler", "DigitalHandler", "Engine", "Feature", "FeatureFrame", "FeatureTick",
+__all__ = ["SHIPPED", "AxisHandler", "DigitalHandler", "Engine", "Feature", "FeatureFrame",
            "LiveEngine", "MouseHandler", "Profile", "ProfileError", "ProfileIssue", "ProfileWatcher", "Reload",
            "RulesStage", "compile_rule", "load_profile", "make_frame", "profile_from_text", "shipped_profile",
            "validate_files"]

@@ -17,20 +17,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from typing import Any, NamedTuple
+from typing import Any
 
-from bodypad.core.feature_catalog import BOOL, EVENT, NUMBER
+from bodypad.core.feature_catalog import BOOL, EVENT, NUMBER, Feature, FeatureFrame
 
-
-class Feature(NamedTuple):
-    """One feature's value this tick and whether it is trustworthy."""
-
-    value: float | int | bool
-    fresh: bool = True
-
-
-#: The per-tick input of the rule engine.
-FeatureFrame = Mapping[str, Feature | tuple[Any, bool]]
+__all__ = ["Feature", "FeatureFrame", "make_frame", "read_feature"]
 
 
 def make_frame(values: Mapping[str, Any], stale: Iterable[str] = ()) -> dict[str, Feature]:

@@ -36,12 +36,11 @@ import math
 from typing import Any
 
 from bodypad.core.curves import RateLimiter
-from bodypad.core.feature_catalog import BOOL, EVENT, FEATURES, NUMBER
+from bodypad.core.feature_catalog import BOOL, EVENT, FEATURES, NUMBER, gesture_feature_kind
 from bodypad.events import InputEvent, MouseMove, Neutral, Press, Release, SetAxis, Tap
 from bodypad.rules.conditions import CompiledCondition
 from bodypad.rules.frame import FeatureFrame, read_feature
 from bodypad.rules.model import AnalogRule, Control, DigitalRule, Output, Rule
-from bodypad.rules.schema import gesture_feature_kind
 
 #: Tolerance of time comparisons, seconds (ticks at 0.01 s steps add up to 0.1999999...).
 EPS_S = 1e-9

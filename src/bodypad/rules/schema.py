@@ -45,17 +45,6 @@ MOUSE_BUTTON_NAMES = ("left", "right", "middle")
 PAUSE_VALUES = (True, False, "toggle")
 #: Layer used when a profile declares none.
 DEFAULT_LAYER = "default"
-#: Feature names of a learned gesture NAME declared under ``gestures``: an event when it is recognised,
-#: and a number, its distance to the nearest example in units of its rejection threshold.
-GESTURE_PREFIX = "gesture."
-GESTURE_DISTANCE_SUFFIX = "_distance"
-
-
-def gesture_feature_kind(name: str) -> str:
-    """The kind of a learned-gesture feature name: ``number`` for ``gesture.NAME_distance``, else ``event``."""
-    return "number" if name.endswith(GESTURE_DISTANCE_SUFFIX) else "event"
-
-
 @dataclass(frozen=True, slots=True)
 class Key:
     """One key of a mapping in a profile: its name, whether it must be present, and a one-line meaning."""

@@ -16,20 +16,12 @@ from __future__ import annotations
 import queue
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 from bodypad.events import InputEvent
 from bodypad.rules.engine import Engine
-from bodypad.rules.frame import FeatureFrame
 from bodypad.rules.model import Profile
 from bodypad.rules.watcher import LiveEngine
-
-
-class FeatureTick(NamedTuple):
-    """What the features stage hands the rules stage each tick: source time and the feature frame."""
-
-    t_s: float
-    features: FeatureFrame
 
 
 class RulesStage:

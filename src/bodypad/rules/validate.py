@@ -21,7 +21,15 @@ from pathlib import Path
 from typing import Any
 
 from bodypad.core.curves import AnalogCurve
-from bodypad.core.feature_catalog import BOOL, EVENT, FEATURES, NUMBER, FeatureSpec
+from bodypad.core.feature_catalog import (
+    BOOL,
+    EVENT,
+    FEATURES,
+    GESTURE_DISTANCE_SUFFIX,
+    GESTURE_PREFIX,
+    NUMBER,
+    FeatureSpec,
+)
 from bodypad.outputs import BACKENDS, GAMEPAD_TARGETS, target_set
 from bodypad.rules import schema as S
 from bodypad.rules import targets as T
@@ -260,7 +268,7 @@ class _Checker:
     def gestures(self, value: Any) -> None:
         """``gestures: {NAME: FILE}``: each file a gesture model holding NAME; declares NAME's features."""
         from bodypad.analysis.errors import AnalysisError
-        from bodypad.analysis.gestures import GestureModel
+        from bodypad.learned.gestures import GestureModel
 
         try:
             mapping = self.mapping(value, ("gestures",), "a mapping of gesture name to model file "
@@ -274,9 +282,9 @@ class _Checker:
             path: PathParts = ("gestures", str(raw_name))
             try:
                 name = self.name(raw_name, path, "a gesture name")
-                if "." in name or name.endswith(S.GESTURE_DISTANCE_SUFFIX):
+                if "." in name or name.endswith(GESTURE_DISTANCE_SUFFIX):
                     raise self.fail(path, f"expected a gesture name without dots that does not end in "
-                                          f"{S.GESTURE_DISTANCE_SUFFIX}, found {found(name)}")
+                                          f"{GESTURE_DISTANCE_SUFFIX}, found {found(name)}")
                 text = self.text(file, path, "the path of a gesture model file (.npz from `bodypad learn-gesture`)")
             except _Invalid:
                 continue
@@ -298,7 +306,7 @@ class _Checker:
                 self.error(path, f"expected a gesture that {text} holds ({', '.join(model.examples)}), found "
                                  f"{found(name)}{_did_you_mean(name, model.examples)}")
                 continue
-            event, distance = f"{S.GESTURE_PREFIX}{name}", f"{S.GESTURE_PREFIX}{name}{S.GESTURE_DISTANCE_SUFFIX}"
+            event, distance = f"{GESTURE_PREFIX}{name}", f"{GESTURE_PREFIX}{name}{GESTURE_DISTANCE_SUFFIX}"
             self.gesture_files[name] = str(file_path)
             self.gesture_features[event] = FeatureSpec(event, EVENT, "", f"the learned gesture {name} was recognised")
             self.gesture_features[distance] = FeatureSpec(
@@ -564,13 +572,13 @@ class _Checker:
         if isinstance(value, str) and value in self.gesture_features:
             return self.gesture_features[value]
         hint = _feature_hint(value) if isinstance(value, str) else ""
-        if isinstance(value, str) and value.startswith(S.GESTURE_PREFIX):
-            gesture = value.removeprefix(S.GESTURE_PREFIX).removesuffix(S.GESTURE_DISTANCE_SUFFIX)
+        if isinstance(value, str) and value.startswith(GESTURE_PREFIX):
+            gesture = value.removeprefix(GESTURE_PREFIX).removesuffix(GESTURE_DISTANCE_SUFFIX)
             if gesture in self.gesture_files:
                 hint = _did_you_mean(value, self.gesture_features)
             else:
                 best = nearest(gesture, self.gesture_files)
-                hint = (f" (did you mean the declared {S.GESTURE_PREFIX}{best}? or " if best else " (") + (
+                hint = (f" (did you mean the declared {GESTURE_PREFIX}{best}? or " if best else " (") + (
                     f"declare the learned gesture at the top: gestures: {{{gesture}: FILE.npz}})")
         raise self.fail(path, f"expected a feature name (`bodypad features` lists them), found {found(value)}{hint}")
 

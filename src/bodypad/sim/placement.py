@@ -57,7 +57,7 @@ PAPER_PLACEMENT: tuple[Placement, ...] = (
 
 DEFAULT_PLACEMENT: tuple[str, ...] = tuple(p.name for p in PAPER_PLACEMENT)
 
-#: Sensors on sites that are not segments of the model (`bodypad.body_config.EXTRA_SITES`). The model has
+#: Sensors on sites that are not segments of the model (`bodypad.files.body_config.EXTRA_SITES`). The model has
 #: no ankle joint, so a foot sensor rides rigidly on its shin at the ankle, on the instep (forward of and
 #: below the ankle joint); the lower-back sensor sits on the sacrum, behind the pelvis joint.
 FOOT_PLACEMENT: tuple[Placement, ...] = (

@@ -9,39 +9,16 @@ ranges change rebuilds that sensor's filter (the node restarted with another con
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from bodypad.core.frames import Mount
 from bodypad.core.fusion import DEFAULT_FILTER, SensorFusion, SensorSpec, filter_class
-from bodypad.pipeline import Tick, TickBlock
+from bodypad.pipeline.values import Orientations, Tick, TickBlock, Vec3
 from bodypad.protocol import Hello, Sample
 from bodypad.protocol.columns import group_rows
 from bodypad.protocol.timebase import DeviceClock
-
-Vec3 = tuple[float, float, float]
-
-
-@dataclass(frozen=True, slots=True)
-class Orientations:
-    """Per-sensor orientation after one tick: (4,) quaternion (w, x, y, z), sensor (mounted) to world.
-
-    `updated` holds the sensors that had a new sample in this tick; their health is in
-    `FusionStage.status()` (built on request, not per tick). `acc_m_s2` / `gyr_rad_s`: the latest
-    sample of each updated sensor, scaled and mounted (the filter's input frame), for step detectors.
-    `earlier`: for the sensors named in `FusionStage.earlier_for`, the tick's samples before the latest
-    one, oldest first, as ``(age_s, acc_m_s2, gyr_rad_s)`` (age: device-clock seconds before the latest
-    sample), so that a detector sees every sample when a tick holds several.
-    """
-
-    t_s: float
-    quat: dict[int, np.ndarray]
-    updated: frozenset[int]
-    acc_m_s2: dict[int, tuple[float, float, float]] = field(default_factory=dict)
-    gyr_rad_s: dict[int, tuple[float, float, float]] = field(default_factory=dict)
-    earlier: dict[int, list[tuple[float, Vec3, Vec3]]] = field(default_factory=dict)
 
 
 class _Sensor:
@@ -209,7 +186,7 @@ class FusionStage:
     @staticmethod
     def pack_values(values: list[Orientations | None]) -> tuple[Any, ...]:
         """Consecutive ticks' values as a few lists and one (R, 4) array, cheap to pickle: a full-speed
-        replay's front process sends them (`bodypad.front_process`); `unpack_values` rebuilds them."""
+        replay's front process sends them (`bodypad.pipeline.split`); `unpack_values` rebuilds them."""
         live = [v for v in values if v is not None]
         keys: list[tuple[int, ...]] = []
         prev: tuple[int, ...] = ()

@@ -33,7 +33,6 @@ from typing import Any
 
 import numpy as np
 
-from bodypad.body_config import DEFAULT_BODY, BodyConfig
 from bodypad.core.calibration import (
     Calibration,
     CalibrationParams,
@@ -56,6 +55,7 @@ from bodypad.core.skeleton import (
     SEGMENT_PARENT_JOINT,
 )
 from bodypad.core.steps import StepSource
+from bodypad.files.body_config import DEFAULT_BODY, BodyConfig
 
 #: Time constant (s) with which a planted ankle's height eases to the standing ankle height.
 FLOOR_EASE_S = 0.5
@@ -217,7 +217,7 @@ class SkeletonStage:
         self._cal_message = self._procedure.message
 
     def load_calibration(self, cal: Calibration) -> None:
-        """Use a calibration result (from `bodypad.calibration_file.load_calibration`)."""
+        """Use a calibration result (from `bodypad.files.calibration.load_calibration`)."""
         self._cal = cal
         self._recenter_yaw = cal.recenter_yaw_rad
         self._cal_state = "calibrated"

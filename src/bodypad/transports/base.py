@@ -1,4 +1,4 @@
-"""The one small interface every transport implements, and the chunk of bytes it yields.
+"""The one small interface every transport implements; it yields `bodypad.protocol.chunk.Chunk`s.
 
 A transport moves bytes; it does not decode them (framing is `bodypad.protocol`). Each chunk is
 stamped with the host receive time on the source's clock: `time.monotonic()` for live sources,
@@ -10,18 +10,10 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from bodypad.protocol.chunk import Chunk
 from bodypad.transports.url import Option, SourceURL, parse_options
-
-
-@dataclass(frozen=True, slots=True)
-class Chunk:
-    """Bytes as received, with the host receive time in seconds on the source clock."""
-
-    t_s: float
-    data: bytes
 
 
 class Transport(ABC):

@@ -9,8 +9,8 @@ FILE is a path as written after ``replay://``: relative to the current directory
 (``replay://session.bpr``, ``replay://takes/walk.csv``) or absolute with a third slash
 (``replay:///home/me/session.bpr``); ``~`` is expanded and ``%XX`` escapes are decoded (write a
 ``#`` or ``?`` in a file name as ``%23`` / ``%3F``). A name ending in ``.csv`` (any case) is read
-as the CSV layout of `bodypad.transports.csv_import`; anything else must be a session file
-(`bodypad.recording`).
+as the CSV layout of `bodypad.files.csv_import`; anything else must be a session file
+(`bodypad.files.session`).
 
 Options:
 
@@ -45,15 +45,15 @@ from typing import Any
 from urllib.parse import unquote
 
 from bodypad.errors import EndOfStream, RecordingError, SourceURLError, TransportError
-from bodypad.recording import Session, read_session
-from bodypad.transports.base import Chunk, Transport
-from bodypad.transports.csv_import import (
+from bodypad.files.csv_import import (
     DEFAULT_ACC_RANGE_G,
     DEFAULT_GYR_RANGE_DPS,
     DEFAULT_MAG_RANGE_UT,
     CsvImport,
     import_csv,
 )
+from bodypad.files.session import Session, read_session
+from bodypad.transports.base import Chunk, Transport
 from bodypad.transports.url import Option, SourceURL, boolean, non_negative_float
 
 #: Most chunks one `read` returns (bounds the work per call at ``speed=max``).

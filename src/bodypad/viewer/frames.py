@@ -109,7 +109,7 @@ def gait_payload(gait: Any) -> dict[str, Any] | None:
 def sensor_rows(status: Any, calibration: Any = None) -> list[dict[str, Any]]:
     """Per-sensor rows from `Pipeline.status()` (or just its ``sensors`` list).
 
-    Each row keeps the sensor table's fields (`bodypad.sensors.SensorTable.summary`: rate_hz, lost,
+    Each row keeps the sensor table's fields (`bodypad.pipeline.sensors.SensorTable.summary`: rate_hz, lost,
     device_dropped, battery_pct, rssi_dbm, stale ...) and gains ``calibration``: the state given in
     ``calibration["sensors"]`` (by id or name) when published, else the fusion filter's phase.
     """

@@ -1,6 +1,6 @@
 """First-run checks: can bodypad send input here, and do the sensors talk properly?
 
-`SensorChecks` watches the pipeline's status while a run goes on (`bodypad.live_status`) and names
+`SensorChecks` watches the pipeline's status while a run goes on (`bodypad.cli.console`) and names
 two setup problems, each as one line with the fix: a sensor that sends SAMPLE frames but never sent
 HELLO (its samples cannot be scaled, see `bodypad.stages.fusion`; the firmware must send HELLO at
 start-up and periodically, firmware/PROTOCOL.md), and a sensor of the body configuration that sent
@@ -169,8 +169,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def cmd_doctor(args: argparse.Namespace) -> int:
     """Print one line per check; exit code 0 when every check passed, 1 otherwise."""
-    from bodypad.body_config import load_body_config
     from bodypad.errors import UsageError
+    from bodypad.files.body_config import load_body_config
 
     if not args.listen > 0:
         raise UsageError(f"--listen takes seconds above 0, not {args.listen:g}")

@@ -13,7 +13,7 @@ source that is not paced (a replay at full speed) with a ``tick_s``, the chunks 
 of source time are one tick, and the ticks one read completes are decoded at once and fused in one
 call when the first stage can (``process_block``, the fusion stage, given a `TickBlock`). With
 ``split_front`` and a second CPU, such a run's front (source, framer, sensor table, first stage) runs
-in a second process that sends its ticks here (`bodypad.front_process`).
+in a second process that sends its ticks here (`bodypad.pipeline.split`).
 
 Requests between stages: the one way a later stage reaches an earlier one. A stage with
 ``take_requests() -> tuple[str, ...]`` is asked after every tick for requests it made (the rules
@@ -43,9 +43,11 @@ from typing import Any, Protocol
 import numpy as np
 
 from bodypad.errors import EndOfStream
-from bodypad.protocol import Decoded, Framer, Packet
-from bodypad.sensors import SensorTable
-from bodypad.transports.base import Chunk, Transport
+from bodypad.pipeline.sensors import SensorTable
+from bodypad.pipeline.values import Stage, Tick, TickBlock
+from bodypad.protocol import Framer, Packet
+from bodypad.protocol.chunk import Chunk
+from bodypad.transports.base import Transport
 
 log = logging.getLogger(__name__)
 
@@ -56,70 +58,8 @@ LATENCY_WINDOW = 4096
 MAX_BACKLOG_S = 1.0
 
 
-@dataclass(frozen=True, slots=True)
-class Tick:
-    """What one read delivered: packets in stream order, on the source clock."""
-
-    t_s: float
-    packets: tuple[Packet, ...]
-    sensors: SensorTable
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class TickBlock:
-    """Consecutive ticks decoded together (a replay at full speed): `t_s` (T,) each tick's source time,
-    `decoded` every packet of them column-wise (`bodypad.protocol.Decoded`), `sample_tick` (N,) and
-    `other_tick` (one per ``decoded.others`` entry) the tick each belongs to."""
-
-    t_s: tuple[float, ...]
-    decoded: Decoded
-    sample_tick: np.ndarray
-    other_tick: tuple[int, ...]
-    sensors: SensorTable
-
-    def split(self, n: int) -> tuple[TickBlock, TickBlock]:
-        """The first `n` ticks and the rest, as two blocks."""
-        r = int(np.searchsorted(self.sample_tick, n, side="left"))
-        samples, others = self.decoded.samples, self.decoded.others
-        head_others = tuple(o for o, j in zip(others, self.other_tick, strict=True) if j < n)
-        tail_others = tuple((before - r, end, packet)
-                            for (before, end, packet), j in zip(others, self.other_tick, strict=True) if j >= n)
-        head = TickBlock(self.t_s[:n], Decoded(samples.take(slice(0, r)), head_others), self.sample_tick[:r],
-                         self.other_tick[:len(head_others)], self.sensors)
-        tail = TickBlock(self.t_s[n:], Decoded(samples.take(slice(r, None)), tail_others), self.sample_tick[r:] - n,
-                         tuple(j - n for j in self.other_tick[len(head_others):]), self.sensors)
-        return head, tail
-
-    def ticks(self) -> list[Tick]:
-        """The same as one `Tick` each (packets in stream order), for a stage that takes ticks one by one."""
-        packets: list[list[Packet]] = [[] for _ in self.t_s]
-        samples = self.decoded.samples.packets()
-        tick_of = self.sample_tick.tolist()
-        done = 0
-        for (before, _end, packet), j in zip(self.decoded.others, self.other_tick, strict=True):
-            for i in range(done, before):
-                packets[tick_of[i]].append(samples[i])
-            packets[j].append(packet)
-            done = before
-        for i in range(done, len(samples)):
-            packets[tick_of[i]].append(samples[i])
-        return [Tick(t, tuple(p), self.sensors) for t, p in zip(self.t_s, packets, strict=True)]
-
-
-class Stage(Protocol):
-    """One step of the pipeline."""
-
-    name: str
-
-    def process(self, value: Any) -> Any:
-        """Transform the previous stage's value; return None when there is nothing to pass on."""
-
-    def close(self) -> None:
-        """Release what the stage holds (outputs release every held input here)."""
-
-
 class Recorder(Protocol):
-    """What the pipeline needs of a session writer (`bodypad.recording.SessionWriter`)."""
+    """What the pipeline needs of a session writer (`bodypad.files.session.SessionWriter`)."""
 
     def write_chunk(self, chunk: Chunk) -> None: ...
 
@@ -212,9 +152,9 @@ class Pipeline:
         self.dropped_chunks = 0
         self.dropped_packets = 0
         self._folded: list[Chunk] = []
-        #: Run the front in a second process when the source allows it (`bodypad.front_process`).
+        #: Run the front in a second process when the source allows it (`bodypad.pipeline.split`).
         self.split_front = split_front
-        self._front: Any = None  # the running `bodypad.front_process.FrontProcess`, if any
+        self._front: Any = None  # the running `bodypad.pipeline.split.FrontProcess`, if any
         self._front_state: dict[str, Any] | None = None  # its latest `front_status()`
         self._outbox: list[tuple[Any, int, float, float, bool]] | None = None  # in the front process: ticks to send
         self._requesters: list[Any] = [s for s in self.stages if callable(getattr(s, "take_requests", None))]
@@ -222,7 +162,7 @@ class Pipeline:
 
     @property
     def front_process(self) -> Any:
-        """The `bodypad.front_process.FrontProcess` of the last run, or None when it ran in one process."""
+        """The `bodypad.pipeline.split.FrontProcess` of the last run, or None when it ran in one process."""
         return self._front
 
     def stop(self, reason: str = "stopped") -> None:
@@ -246,7 +186,7 @@ class Pipeline:
             self.sensors.names.update(getattr(self.source, "sensor_names", None) or {})
             log.debug("source open: %s (realtime=%s)", self.source.describe(), self.source.realtime)
             if self.split_front and self._can_split():
-                from bodypad.front_process import FrontProcess
+                from bodypad.pipeline.split import FrontProcess
 
                 try:
                     self._front = FrontProcess(self)
@@ -336,7 +276,7 @@ class Pipeline:
         return self._stop_reason
 
     def run_front(self, send: Callable[[list[Any], dict[str, Any], Any], None]) -> None:
-        """The front process's loop (`bodypad.front_process`; the source is open): read, fold, decode and
+        """The front process's loop (`bodypad.pipeline.split`; the source is open): read, fold, decode and
         run the first stage; after each read, ``send(ticks, front_status, final)`` the ticks it completed
         as ``(value, chunks, decode_s, first_s, first_ran)``; at the end of the stream ``final`` is
         ``(sensor table, framer stats)``, else None."""

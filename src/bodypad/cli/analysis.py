@@ -14,8 +14,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from bodypad.cli.progress import Steps
 from bodypad.errors import UsageError
-from bodypad.progress import Steps
 
 
 def _joint_list(text: str) -> list[str]:
@@ -43,7 +43,7 @@ def _gesture_name(text: str) -> str:
     """A gesture name a profile can declare (``gestures: {NAME: FILE}``, features ``gesture.NAME``)."""
     import re
 
-    from bodypad.rules.schema import GESTURE_DISTANCE_SUFFIX
+    from bodypad.core.feature_catalog import GESTURE_DISTANCE_SUFFIX
 
     if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_\-]{0,63}", text) or text.endswith(GESTURE_DISTANCE_SUFFIX):
         raise argparse.ArgumentTypeError(f"bad gesture name {text!r}: use letters, digits, _ and - (at most 64, "
@@ -146,8 +146,7 @@ def _add_compare_options(p: argparse.ArgumentParser) -> None:
 
 
 def _track(args: argparse.Namespace, steps: Steps | None = None) -> Any:
-    from bodypad.analysis.export import is_pose_csv
-    from bodypad.analysis.track import load_track
+    from bodypad.analysis.track import is_pose_csv, load_track
 
     if not args.file.is_file():
         raise UsageError(f"{args.file}: no such file (give a pose CSV or a session .bpr)")
@@ -171,7 +170,8 @@ def _compare(args: argparse.Namespace, track: Any, steps: Steps | None = None) -
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from bodypad.analysis.export import fitted_skeleton, fk_mismatch_m, write_bvh, write_csv
+    from bodypad.analysis.export import fitted_skeleton, fk_mismatch_m, write_bvh
+    from bodypad.analysis.track import write_csv
     from bodypad.core.skeleton import Skeleton
 
     steps = Steps(2)  # on a terminal: which step runs, and for how long
@@ -230,9 +230,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_train_correction(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from bodypad.analysis.correction import train_correction
     from bodypad.analysis.export import fitted_skeleton
     from bodypad.core.skeleton import Skeleton
+    from bodypad.learned.correction import train_correction
 
     steps = Steps(3)
     track = _track(args, steps)
@@ -257,7 +257,7 @@ def cmd_train_correction(args: argparse.Namespace) -> int:
 
 
 def cmd_learn_gesture(args: argparse.Namespace) -> int:
-    from bodypad.analysis.gestures import GestureModel, add_examples
+    from bodypad.learned.gestures import GestureModel, add_examples
 
     track = _track(args)
     model = GestureModel.load(args.output) if args.output.is_file() else GestureModel()

@@ -5,7 +5,7 @@ is assigned to the nearest example's gesture when its DTW distance is below that
 threshold, else rejected (most of the time the user is not gesturing at all).
 
 - **features** (`pose_features`): both wrists and both ankles relative to the pelvis in the body's
-  heading frame (`bodypad.analysis.correction.to_local`), metres, so a gesture does not depend on
+  heading frame (`bodypad.learned.correction.to_local`), metres, so a gesture does not depend on
   where the user stands or faces: (T, 12) per window; resampled to `rate_hz` (default 20 Hz).
 - **centring** (`centered`, default on): each window's mean is taken off every feature before it is
   compared, so a gesture is its movement, not where the limbs happen to be: a calibration or heading
@@ -39,9 +39,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from bodypad.analysis.errors import AnalysisError
-from bodypad.analysis.npz import read_npz
 from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
+from bodypad.errors import AnalysisError
+from bodypad.files.npz import read_npz
 
 Array = NDArray[np.float64]
 
@@ -55,7 +55,7 @@ _LIMB_SEGMENTS = [SEGMENT_INDEX[f"{side}_{part}"] for side in ("left", "right")
 
 def pose_features(joint_m: Array) -> Array:
     """(..., 12) wrists and ankles relative to the pelvis in the heading frame, metres; joint_m (..., 15, 3)."""
-    from bodypad.analysis.correction import to_local
+    from bodypad.learned.correction import to_local
 
     local, _ = to_local(np.asarray(joint_m, dtype=np.float64))
     local = local.reshape(local.shape[:-1] + (-1, 3))
@@ -308,13 +308,13 @@ class GestureDetector:
 
 def gesture_feature_names(name: str) -> tuple[str, str]:
     """The feature names of learned gesture `name` in a profile: its event and its distance number."""
-    from bodypad.rules.schema import GESTURE_DISTANCE_SUFFIX, GESTURE_PREFIX
+    from bodypad.core.feature_catalog import GESTURE_DISTANCE_SUFFIX, GESTURE_PREFIX
 
     return f"{GESTURE_PREFIX}{name}", f"{GESTURE_PREFIX}{name}{GESTURE_DISTANCE_SUFFIX}"
 
 
 class GestureFeatures:
-    """Learned-gesture features for the features stage: `update(pose)` -> {feature name: FeatureValue}.
+    """Learned-gesture features for the features stage: `update(pose)` -> {feature name: Feature}.
 
     `gestures` maps a gesture name to its model file (a profile's ``gestures``). Gestures from one
     file share one detector (they compete: a window goes to the nearest gesture). Per gesture NAME:
@@ -368,7 +368,7 @@ class GestureFeatures:
 
     def update(self, pose: Any) -> dict[str, Any]:
         """This tick's gesture features for `pose` (a `bodypad.core.pose.Pose`)."""
-        from bodypad.core.features import FeatureValue
+        from bodypad.core.feature_catalog import Feature
 
         started = time.perf_counter()
         t_s = float(pose.t_s)
@@ -400,8 +400,8 @@ class GestureFeatures:
             for name in names:
                 event, distance = gesture_feature_names(name)
                 ratio = detector.distances.get(name, np.inf) / detector.model.thresholds[name]
-                out[event] = FeatureValue(int(name in hits), ok)
-                out[distance] = FeatureValue(float(ratio) if ok else 0.0, ok)
+                out[event] = Feature(int(name in hits), ok)
+                out[distance] = Feature(float(ratio) if ok else 0.0, ok)
         self._ms.append((time.perf_counter() - started) * 1000.0)
         return out
 

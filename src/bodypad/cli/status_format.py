@@ -1,6 +1,6 @@
 """Plain-text rendering of pipeline status: one line per update for logs and pipes (`status_line`),
 a small multi-line panel for a terminal that is redrawn in place (`status_panel`, drawn by
-`bodypad.live_status`), and the end-of-run report (`summary_lines`).
+`bodypad.cli.console`), and the end-of-run report (`summary_lines`).
 
 All take the dict `bodypad.pipeline.Pipeline.status()` returns; `status["stages"]["rules"]`, when
 present, is the rule engine's `state()` (`bodypad.rules.engine.Engine.state`).

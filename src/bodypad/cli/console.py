@@ -2,15 +2,15 @@
 
 `RunConsole` ties three things to a pipeline:
 
-- the status: on a terminal (stderr is a TTY) a panel (`bodypad.status_format.status_panel`) redrawn
+- the status: on a terminal (stderr is a TTY) a panel (`bodypad.cli.status_format.status_panel`) redrawn
   in place with ANSI cursor movement (ECMA-48: CPL ``ESC [ n F``, ED ``ESC [ J``); otherwise one plain
   line per update (`status_line`), as before. Whatever else is written to the terminal meanwhile (the
   log output's JSON lines on stdout, warnings on stderr) goes above the panel, unchanged, so the
   panel never corrupts them; when stdout is a file or a pipe it is not touched at all;
-- the keys (`bodypad.terminal_keys.KeyReader`, only when stdin is a TTY): ``r`` recenter (skeleton and
+- the keys (`bodypad.cli.terminal_keys.KeyReader`, only when stdin is a TTY): ``r`` recenter (skeleton and
   features stages), ``p`` pause/resume the rules (pausing releases every held input), ``q`` quit
   (the normal shutdown path, exit code 0);
-- the first-run checks on the live stream (`bodypad.doctor.SensorChecks`): a sensor that never sent
+- the first-run checks on the live stream (`bodypad.cli.doctor.SensorChecks`): a sensor that never sent
   HELLO, a sensor of the body configuration that never sent anything. Each is shown once as a line
   (plain mode) or kept in the panel while it holds.
 
@@ -29,9 +29,9 @@ import time
 from collections.abc import Iterator, Sequence
 from typing import Any, TextIO
 
-from bodypad.doctor import SensorChecks
-from bodypad.status_format import status_line, status_panel
-from bodypad.terminal_keys import KeyReader, is_terminal, terminal_size
+from bodypad.cli.doctor import SensorChecks
+from bodypad.cli.status_format import status_line, status_panel
+from bodypad.cli.terminal_keys import KeyReader, is_terminal, terminal_size
 
 #: How long a note ("recentered", "paused") stays in the panel, seconds of wall time.
 NOTE_S = 6.0

@@ -38,7 +38,7 @@ from typing import Any
 
 from bodypad import __version__
 from bodypad.errors import RecordingError
-from bodypad.transports.base import Chunk
+from bodypad.protocol.chunk import Chunk
 
 #: First 8 bytes of every session file.
 MAGIC = b"\x89BPR\r\n\x1a\n"

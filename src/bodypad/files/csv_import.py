@@ -43,8 +43,8 @@ from typing import cast
 
 from bodypad.errors import ImportFormatError
 from bodypad.protocol import Hello, ImuModel, Sample, encode_packet
+from bodypad.protocol.chunk import Chunk
 from bodypad.protocol.scaling import COUNTS_FULL_SCALE, STANDARD_GRAVITY_M_S2, counts_for
-from bodypad.transports.base import Chunk
 
 TIME_COLUMN = "t_s"
 QUANTITIES = ("acc", "gyr", "mag")

@@ -3,7 +3,7 @@
 The source is read through the fusion and skeleton stages; the skeleton stage's calibration
 procedure (`bodypad.core.calibration.CalibrationProcedure`) prints its countdown and stillness
 messages as they change; when it finishes the result is written as JSON
-(`bodypad.calibration_file`), and any sensor that looks wrongly mounted is named.
+(`bodypad.files.calibration`), and any sensor that looks wrongly mounted is named.
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ import sys
 import time
 from typing import Any
 
-from bodypad.doctor import SensorChecks
+from bodypad.cli.doctor import SensorChecks
+from bodypad.cli.terminal_keys import is_terminal, terminal_size
 from bodypad.errors import BodypadError
-from bodypad.terminal_keys import is_terminal, terminal_size
 
 DEFAULT_OUTPUT = "calibration.json"
 #: Longest the command waits for the user to finish (source seconds of wall time).
@@ -120,8 +120,8 @@ class _Watcher:
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """Run the calibration from `args.source`; write `args.output`. Returns the exit code (0 on success)."""
-    from bodypad.body_config import load_body_config
-    from bodypad.calibration_file import save_calibration
+    from bodypad.files.body_config import load_body_config
+    from bodypad.files.calibration import save_calibration
     from bodypad.pipeline import Pipeline
     from bodypad.stages import pose_stages
     from bodypad.transports import open_source

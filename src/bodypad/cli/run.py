@@ -1,99 +1,32 @@
-"""The `bodypad` command line (contract in DESIGN.md, "The command line").
-
-Every user error ends in one line on stderr and a non-zero exit code, never a traceback:
-`BodypadError` subclasses carry the message and the code; argparse mistakes exit 2.
-"""
+"""The commands that run the pipeline on a source (``run``, ``view``, ``demo``, ``record``) and the small
+ones beside them (``features``, ``validate``, ``ports``); each ``cmd_*`` takes the parsed arguments and
+returns an exit code."""
 
 from __future__ import annotations
 
 import argparse
 import json
-import logging
-import os
 import signal
 import sys
-import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
-from bodypad import __version__
-from bodypad.errors import BodypadError, UsageError
-
-log = logging.getLogger("bodypad")
+from bodypad.cli.args import add_body_flags, add_viewer_flags, duration, filter_name, port
+from bodypad.errors import UsageError
 
 EXIT_OK = 0
-EXIT_INTERNAL = 70
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors that point at --help."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
-
-
-def _duration(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--duration takes seconds, e.g. 10 or 2.5, not {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"--duration must be more than 0 seconds, not {text!r}")
-    return value
-
-
-def _filter_name(text: str) -> str:
-    from bodypad.core.fusion import filter_names
-
-    names = filter_names()
-    if text not in names:
-        raise argparse.ArgumentTypeError(f"unknown filter {text!r}: choose one of {', '.join(names)}")
-    return text
-
-
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--port takes a TCP port number (0-65535), not {text!r}") from None
-    if not 0 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"--port must be within 0-65535, not {value}")
-    return value
-
-
-def _add_body_flags(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--body", metavar="FILE", type=Path,
-                        help="body configuration: height, sensor to segment, mounts (docs/calibration.md)")
-    parser.add_argument("--calibration", metavar="FILE", type=Path,
-                        help="calibration from `bodypad calibrate`; without it the run starts by calibrating")
-    parser.add_argument("--correction", metavar="MODEL", type=Path,
-                        help="learned joint correction from `bodypad train-correction`, applied to every pose "
-                        "(docs/analysis.md)")
-
-
-def _add_viewer_flags(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--viewer", action="store_true", help="serve the live skeleton page on 127.0.0.1")
-    parser.add_argument("--port", type=_port, default=8765, metavar="N", help="viewer port (0 picks a free one)")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="bodypad",
-        description="Body-worn IMU sensors as a game controller. Sources are URLs: serial:///dev/ttyUSB0, "
-        "udp://127.0.0.1:7770, replay://session.bpr, sim://still.",
-    )
-    parser.add_argument("--version", action="version", version=f"bodypad {__version__}")
-    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging (and tracebacks on crashes)")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-
+def add_parsers(sub: Any) -> None:
+    """Register this module's commands on an argparse subparsers object."""
     run = sub.add_parser("run", help="run the pipeline on a source", description=(
         "Read sensors from SOURCE_URL and run the pipeline. On a terminal a live status panel (sensors, rules, "
         "held inputs, latency) with keys r recenter, p pause/resume the rules, q quit; otherwise a status line "
         "every second on stderr. Before playing, `bodypad doctor` checks outputs and sensors."))
     run.add_argument("source", metavar="SOURCE_URL", help="e.g. sim://still, serial:///dev/ttyUSB0, replay://s.bpr")
-    run.add_argument("--duration", type=_duration, metavar="SECONDS", help="stop cleanly after this long")
-    run.add_argument("--fusion", metavar="FILTER", default="vqf", type=_filter_name,
+    run.add_argument("--duration", type=duration, metavar="SECONDS", help="stop cleanly after this long")
+    run.add_argument("--fusion", metavar="FILTER", default="vqf", type=filter_name,
                      help="orientation filter: vqf (default), paper-ekf, paper-alg2")
     run.add_argument("--record", metavar="FILE", type=Path, help="also record the session to FILE (.bpr)")
     run.add_argument("--summary", metavar="FILE", type=Path, help="write the end-of-run summary as JSON to FILE")
@@ -103,20 +36,20 @@ def build_parser() -> argparse.ArgumentParser:
                      "hot-reloaded when the file changes")
     run.add_argument("--output", metavar="NAME",
                      help="where the rules' events go: log (default), record, pynput, uinput, gamepad, vgamepad")
-    _add_body_flags(run)
-    _add_viewer_flags(run)
+    add_body_flags(run)
+    add_viewer_flags(run)
     run.set_defaults(func=cmd_run)
 
     view = sub.add_parser("view", help="show a source live in the browser (sends no input)", description=(
         "Read sensors from SOURCE_URL, pose the skeleton and serve the live page on 127.0.0.1."))
     view.add_argument("source", metavar="SOURCE_URL")
-    view.add_argument("--port", type=_port, default=8765, metavar="N", help="viewer port (0 picks a free one)")
-    view.add_argument("--duration", type=_duration, metavar="SECONDS", help="stop cleanly after this long")
-    view.add_argument("--fusion", metavar="FILTER", default="vqf", type=_filter_name,
+    view.add_argument("--port", type=port, default=8765, metavar="N", help="viewer port (0 picks a free one)")
+    view.add_argument("--duration", type=duration, metavar="SECONDS", help="stop cleanly after this long")
+    view.add_argument("--fusion", metavar="FILTER", default="vqf", type=filter_name,
                       help="orientation filter: vqf (default), paper-ekf, paper-alg2")
     view.add_argument("--summary", metavar="FILE", type=Path, help="write the end-of-run summary as JSON to FILE")
     view.add_argument("--quiet", action="store_true", help="no status lines, only the end-of-run summary")
-    _add_body_flags(view)
+    add_body_flags(view)
     view.set_defaults(func=cmd_view, viewer=True)
 
     demo = sub.add_parser("demo", help="the simulator through a shipped profile, events printed as JSON lines",
@@ -126,10 +59,10 @@ def build_parser() -> argparse.ArgumentParser:
                       help="fps (default), flight or slides")
     demo.add_argument("--speed", metavar="X", default="1",
                       help="times real time, or max for as fast as possible (default 1)")
-    demo.add_argument("--duration", type=_duration, metavar="SECONDS", help="stop cleanly after this long")
+    demo.add_argument("--duration", type=duration, metavar="SECONDS", help="stop cleanly after this long")
     demo.add_argument("--quiet", action="store_true", help="no status lines, only the end-of-run summary")
     demo.add_argument("--no-viewer", dest="viewer", action="store_false", help="do not serve the live page")
-    demo.add_argument("--port", type=_port, default=8765, metavar="N", help="viewer port (0 picks a free one)")
+    demo.add_argument("--port", type=port, default=8765, metavar="N", help="viewer port (0 picks a free one)")
     demo.set_defaults(func=cmd_demo, viewer=True)
 
     feats = sub.add_parser("features", help="list the posture features a profile can use",
@@ -141,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
         "Record raw frames with host receive times to FILE; replay it with replay://FILE."))
     rec.add_argument("source", metavar="SOURCE_URL")
     rec.add_argument("-o", "--output", metavar="FILE", type=Path, required=True, help="session file to write (.bpr)")
-    rec.add_argument("--duration", type=_duration, metavar="SECONDS", help="stop cleanly after this long")
+    rec.add_argument("--duration", type=duration, metavar="SECONDS", help="stop cleanly after this long")
     rec.add_argument("--overwrite", action="store_true", help="replace FILE if it exists")
     rec.add_argument("--summary", metavar="FILE", type=Path, help="write the end-of-run summary as JSON to FILE")
     rec.add_argument("--quiet", action="store_true", help="no status lines, only the end-of-run summary")
@@ -154,22 +87,19 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument("--quiet", action="store_true", help="print only errors")
     val.set_defaults(func=cmd_validate)
 
-    from bodypad import analysis_commands, calibrate_command, doctor
 
-    calibrate_command.add_parser(sub)
-    doctor.add_parser(sub)
-    analysis_commands.add_parsers(sub)
 
+def add_ports_parser(sub: Any) -> None:
+    """Register ``ports`` (listed last in ``bodypad --help``)."""
     ports = sub.add_parser("ports", help="list serial ports that may be bodypad receivers")
     ports.add_argument("--json", action="store_true", help="machine-readable output")
     ports.set_defaults(func=cmd_ports)
-    return parser
 
 
 def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrite: bool = False) -> int:
-    from bodypad.live_status import RunConsole
+    from bodypad.cli.console import RunConsole
+    from bodypad.cli.status_format import summary_lines
     from bodypad.pipeline import Pipeline
-    from bodypad.status_format import summary_lines
     from bodypad.transports import open_source
 
     source = open_source(args.source)
@@ -178,7 +108,7 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
         hint = "pass --overwrite to replace it" if args.command == "record" else "delete it first"
         raise UsageError(f"{recorder_path} already exists: choose another file name, or {hint}")
     if recorder_path is not None:
-        from bodypad.recording import SessionWriter
+        from bodypad.files.session import SessionWriter
 
         metadata = {"source_url": args.source, "sensor_names": getattr(source, "sensor_names", {}),
                     "command": sys.argv[1:]}
@@ -187,6 +117,8 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
     stages: list[Any] = []
     profile = getattr(args, "profile", None) if args.command in ("run", "demo") else None
     if profile is not None:
+        from bodypad.stages import build_stages
+
         stages = build_stages(source, profile, getattr(args, "output", None), fusion=args.fusion,
                               truth_skeleton=getattr(args, "truth_skeleton", False),
                               body=getattr(args, "body", None), calibration=getattr(args, "calibration", None),
@@ -220,7 +152,7 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
         print(f"bodypad: viewer on {server.url}", file=sys.stderr, flush=True)
     rules = next((s for s in stages if getattr(s, "name", None) == "rules"), None)
     if rules is not None and getattr(args, "command", None) == "run":
-        from bodypad.hotkeys import DesktopHotkeys
+        from bodypad.cli.hotkeys import DesktopHotkeys
 
         hotkeys = DesktopHotkeys(rules)
         problem = hotkeys.start()
@@ -249,63 +181,6 @@ DEMOS = {"fps": ("fps-demo", "fps"), "flight": ("flight-demo", "flight"), "slide
 
 #: Seconds of standing still a demo plays after its scenario's last scripted step.
 DEMO_TAIL_S = 2.0
-
-def build_stages(source: Any, profile: str, output: str | None, *, fusion: str = "vqf",
-                 truth_skeleton: bool = False, body: Path | None = None, calibration: Path | None = None,
-                 correction: Path | None = None, on_report: Callable[[str], None] | None = None,
-                 backend: Any = None, open_backend: Callable[[str], Any] | None = None,
-                 stage_options: dict[str, Any] | None = None) -> list[Any]:
-    """The stages of a profile run: fusion -> skeleton -> features -> rules -> output.
-
-    `profile` is a shipped name (fps, flight, powerpoint) or a path. Events go to the output their
-    rule names, the others to the default output: `output` (``--output``), else the profile's
-    ``output``, else `bodypad.outputs.DEFAULT_BACKEND` (docs/outputs.md, "Several outputs"). A
-    dry-run `output` (log, record) or a built `backend` takes every event instead. Backends are
-    opened by `open_backend(name)` (default `create_backend`), all before the run starts.
-    `stage_options` go to `OutputStage` (e.g. ``{"stall_release_s": None}``: no stall watchdog).
-    With `truth_skeleton` (simulated sources only) the simulator's ground-truth pose replaces
-    fusion and skeleton (`bodypad.stages.features.TruthPoseStage`): a reference for benchmarks.
-    `correction`: a learned correction model applied after the skeleton (`bodypad.stages.pose_stages`).
-    """
-    from bodypad.outputs import DEFAULT_BACKEND, OutputStage, backend_info, create_backend
-    from bodypad.rules import RulesStage, load_profile, shipped_profile
-    from bodypad.rules.engine import output_routes
-    from bodypad.rules.shipped import SHIPPED
-    from bodypad.stages.features import FeaturesStage, TruthPoseStage, learned_gestures
-
-    path = Path(profile)
-    if not path.exists() and profile.removesuffix(".yaml") in SHIPPED:
-        path = shipped_profile(profile)
-    loaded = load_profile(path)  # validated before anything runs (errors name file and path)
-    if truth_skeleton:
-        simulation = getattr(source, "simulation", None)
-        if simulation is None:
-            raise UsageError("the ground-truth skeleton needs a simulated source (sim://NAME)")
-        if correction is not None:
-            raise UsageError("a correction applies to the skeleton stage's poses, not the ground truth: "
-                             "drop the correction or the ground-truth skeleton")
-        stages: list[Any] = [TruthPoseStage(simulation)]
-    else:
-        from bodypad.stages import pose_stages
-
-        stages = pose_stages(fusion, body, calibration, correction=correction)
-    rules = RulesStage(path, on_report=on_report)
-    opener = create_backend if open_backend is None else open_backend
-    if backend is None and output is not None and backend_info(output).dry_run:
-        backend = opener(output)
-    if backend is not None:
-        out = OutputStage(backend, **(stage_options or {}))
-    else:
-        out = OutputStage(default=lambda: output or rules.engine.profile.output or DEFAULT_BACKEND,
-                          open_backend=opener, **(stage_options or {}))
-    try:
-        out.prepare(output_routes(loaded))  # errors (no display, no uinput, a target missing) before the run
-    except BaseException:
-        out.close()
-        raise
-    stages += [FeaturesStage(gestures=learned_gestures(loaded)), rules, out]
-    return stages
-
 
 def cmd_demo(args: argparse.Namespace) -> int:
     scenario, profile = DEMOS[args.which]
@@ -403,42 +278,3 @@ class _stop_on_signals:
     def __exit__(self, *exc: object) -> None:
         for sig, handler in self._previous.items():
             signal.signal(sig, handler)
-
-
-def _silence_stdout() -> None:
-    """Point stdout at /dev/null so the interpreter's final flush does not raise again on a closed pipe."""
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-    except (OSError, ValueError):
-        pass
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
-                        format="bodypad: %(levelname)s: %(message)s")
-    if args.command is None:
-        parser.print_help()
-        return 2
-    try:
-        return int(args.func(args))
-    except BodypadError as exc:
-        print(f"bodypad {args.command}: error: {exc}", file=sys.stderr)
-        return exc.exit_code
-    except KeyboardInterrupt:
-        return 130
-    except BrokenPipeError:  # `bodypad ... | head`: the reader went away; stop quietly like other tools
-        _silence_stdout()
-        return 141
-    except Exception as exc:  # a bug, not a user mistake: short by default, full with -v
-        if args.verbose:
-            traceback.print_exc()
-        print(f"bodypad {args.command}: internal error: {type(exc).__name__}: {exc} "
-              "(run again with -v for the traceback and report it)", file=sys.stderr)
-        return EXIT_INTERNAL
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

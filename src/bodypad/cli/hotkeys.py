@@ -9,7 +9,7 @@ The profile validator refuses a hotkey that the profile itself sends, so bodypad
 never trigger one.
 
 Where no listener can run (no display, Wayland, a missing pynput), `start()` says why in one line
-and the run goes on; the terminal keys (`bodypad.terminal_keys`: r, p, q) still work.
+and the run goes on; the terminal keys (`bodypad.cli.terminal_keys`: r, p, q) still work.
 """
 
 from __future__ import annotations

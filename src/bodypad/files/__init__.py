@@ -1,0 +1,1 @@
+"""Everything a person or bodypad writes to disk, one module per format."""

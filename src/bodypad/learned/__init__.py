@@ -1,0 +1,1 @@
+"""Models trained offline and run live: gesture templates, the joint correction network."""
