@@ -14,7 +14,7 @@ from bodypad.pipeline.split import FrontProcessError
 from bodypad.stages import build_stages
 from bodypad.stages.fusion import FusionStage
 from bodypad.transports import open_source
-from tests.sim.conftest import record
+from tests.support.sim import record
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork") or len(os.sched_getaffinity(0)) < 2,
                                 reason="the front process needs fork and a second CPU")

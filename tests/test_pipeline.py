@@ -166,7 +166,7 @@ def test_a_full_speed_replay_sends_what_a_replay_posed_per_chunk_sends(tmp_path)
     # at full speed through the fps profile: in 20 ms ticks (the default) and one tick per chunk.
     from bodypad.outputs import create_backend
     from bodypad.stages import build_stages
-    from tests.sim.conftest import record
+    from tests.support.sim import record
 
     path = record("sim://fps-demo?speed=max&duration_s=57", tmp_path / "fps.bpr")
 

@@ -8,7 +8,7 @@ import pytest
 from bodypad.errors import SourceURLError
 from bodypad.protocol import Framer, Hello, Sample, Scale
 from bodypad.transports import open_source
-from tests.sim.conftest import drain as drain_source
+from tests.support.sim import drain as drain_source
 
 
 def drain(url):

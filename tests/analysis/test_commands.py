@@ -14,6 +14,7 @@ from bodypad.analysis.track import PoseTrack, poses_from_session, read_csv, writ
 from bodypad.cli import analysis as analysis_commands
 from bodypad.core.skeleton import JOINTS
 from bodypad.learned.correction import CorrectionModel
+from tests.support.correction import biased
 
 
 def run(argv: list[str]) -> int:
@@ -62,8 +63,6 @@ def test_plot_command(tmp_path, poses_csv):
 
 
 def test_train_correction_command(tmp_path, fps_sim, capsys):
-    from tests.analysis.test_correction import biased
-
     truth = fps_sim.truth(np.arange(0.0, 20.0, 0.04))
     mine = write_csv(PoseTrack(truth.t_s, biased(truth), truth.segment_quat), tmp_path / "mine.csv")
     ref = write_csv(PoseTrack.from_truth(truth), tmp_path / "ref.csv")

@@ -8,29 +8,16 @@ import numpy as np
 import pytest
 
 from bodypad.analysis.errors import AnalysisError, CorrectionModelError
-from bodypad.core import quat
 from bodypad.core.pose import Pose
-from bodypad.core.skeleton import SEGMENT_INDEX, Skeleton
+from bodypad.core.skeleton import Skeleton
 from bodypad.learned.correction import CorrectionModel, from_local, to_local, train_correction
 from bodypad.stages.correction import CorrectionStage
 from bodypad.transports import open_source
-
-TRUE_BODY = Skeleton.from_height(1.75)
-#: The setup's systematic errors: upper arms 8 % too long, shins 5 % too short, three boards 8° off.
-WRONG_BODY = Skeleton.from_height(1.75, upper_arm_m=TRUE_BODY.lengths_m["upper_arm_m"] * 1.08,
-                                  shin_m=TRUE_BODY.lengths_m["shin_m"] * 0.95)
-MOUNT_ERROR = quat.from_axis_angle([0.3, 1.0, 0.2], np.radians(8.0))
+from tests.support.correction import TRUE_BODY, biased
 
 
 def rmse(a, b) -> float:
     return float(np.sqrt(np.mean(np.sum((a - b) ** 2, axis=-1))))
-
-
-def biased(truth) -> np.ndarray:
-    q = truth.segment_quat.copy()
-    for s in ("left_forearm", "right_forearm", "left_thigh"):
-        q[:, SEGMENT_INDEX[s]] = quat.multiply(q[:, SEGMENT_INDEX[s]], MOUNT_ERROR)
-    return WRONG_BODY.forward_kinematics(truth.pelvis_m, q)
 
 
 @pytest.fixture(scope="module")

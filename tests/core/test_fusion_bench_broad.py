@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.core.test_fusion_filters import synth, wobble
+from tests.support.signals import synth, wobble
 
 BENCH = Path(__file__).resolve().parents[2] / "bench" / "fusion_broad.py"
 

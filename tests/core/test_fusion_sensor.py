@@ -14,7 +14,7 @@ from bodypad.core.frames import STANDARD_GRAVITY_M_S2 as G0
 from bodypad.core.frames import Mount
 from bodypad.core.fusion import FILTERS, FusionConfigError, HealthParams, Phase, SensorFusion, SensorSpec
 from bodypad.core.fusion import health as H
-from tests.core.test_fusion_filters import RATE, synth, wobble
+from tests.support.signals import RATE, synth, wobble
 
 BIAS = np.array([0.02, -0.015, 0.01])  # rad/s
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from bodypad.pipeline import Pipeline, Tick
 from bodypad.protocol import Sample
-from tests.faults.helpers import SENSORS, CorruptBursts, fault_run, write_files
+from tests.support.faults import SENSORS, CorruptBursts, fault_run, write_files
 
 BAD_KEYS = ("crc_errors", "cobs_errors", "length_errors", "version_errors", "unknown_types", "oversize")
 

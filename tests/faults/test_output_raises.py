@@ -18,7 +18,7 @@ from bodypad.outputs import OutputStage
 from bodypad.outputs.errors import OutputDeviceError
 from bodypad.outputs.record import RecordBackend
 from bodypad.pipeline import Pipeline
-from tests.faults.helpers import aligned_calibration, fault_run, write_files
+from tests.support.faults import aligned_calibration, fault_run, write_files
 
 
 class RefusingDevice(RecordBackend):

@@ -13,8 +13,8 @@ import subprocess
 import sys
 import time
 
-from tests.faults.helpers import PROFILE, aligned_calibration, write_files
-from tests.rules.test_reload import write
+from tests.support.faults import PROFILE, aligned_calibration, write_files
+from tests.support.reload import write
 
 
 def test_a_broken_edit_while_running_keeps_the_last_good_profile_and_says_why(tmp_path):

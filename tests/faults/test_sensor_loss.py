@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from bodypad.cli.status_format import status_line
 from bodypad.pipeline import Pipeline
-from tests.faults.helpers import RIGHT_FOREARM, SENSORS, fault_run, write_files
+from tests.support.faults import RIGHT_FOREARM, SENSORS, fault_run, write_files
 
 RIGHT_HAND = {"right_hand.raised", "right_hand.height_above_head_m", "right_hand.elevation_deg"}
 LEFT_HAND = {"left_hand.raised", "left_hand.height_above_head_m", "left_hand.elevation_deg"}

@@ -24,8 +24,8 @@ from bodypad.outputs import OutputStage, create_backend
 from bodypad.pipeline import Pipeline
 from bodypad.stages.fusion import FusionStage
 from bodypad.transports import open_source
-from tests.outputs.helpers import ScriptStage
-from tests.transports.test_serial import pty_pair, repoint, write_all  # noqa: F401 (pty_pair is a fixture)
+from tests.support.outputs import ScriptStage
+from tests.support.serial import repoint, write_all
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pseudo-terminals need POSIX")
 
@@ -99,7 +99,7 @@ class Receiver(threading.Thread):
             self.pipeline.stop("test done")
 
 
-def test_unplug_and_replug_while_running(pty_pair, tmp_path):  # noqa: F811
+def test_unplug_and_replug_while_running(pty_pair, tmp_path):
     link = tmp_path / "usb-bodypad_receiver_0001-if00-port0"
     link.symlink_to(os.ttyname(pty_pair["slave"]))
     out = create_backend("record")

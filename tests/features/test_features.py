@@ -10,7 +10,7 @@ import pytest
 from bodypad.core.feature_catalog import BOOL, EVENT, FEATURES, NUMBER
 from bodypad.core.features import FeatureParams, compute_features, initial_state, recenter
 from bodypad.core.quat import multiply
-from tests.features.helpers import SKELETON, X, Y, Z, make_pose, rot, standing_gait
+from tests.support.poses import SKELETON, X, Y, Z, make_pose, rot, standing_gait
 
 ANGLE_TOL_DEG = 1e-6
 LENGTH_TOL_M = 1e-9

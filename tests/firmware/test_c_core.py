@@ -22,7 +22,7 @@ import pytest
 from bodypad.protocol import Framer, Hello, Sample, Status, encode_packet, encode_raw_frame
 from bodypad.protocol.cobs import cobs_encode
 from bodypad.protocol.crc import crc16_ccitt_false
-from tests.protocol.vectors import VECTORS_DIR, golden_frames
+from tests.support.vectors import VECTORS_DIR, golden_frames
 
 ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE_TEST = ROOT / "firmware" / "test"

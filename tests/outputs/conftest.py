@@ -1,12 +1,20 @@
-"""Fixtures for the output tests: a real X server (Xvfb) and a real X client watching it."""
+"""Fixtures for the output tests: a real X server (Xvfb), a real X client watching it, a calibration, a scenario."""
 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 
-from tests.outputs.helpers import SIM_RATE, XObserver, Xvfb
+from tests.support.x11 import SIM_RATE, XObserver, Xvfb
+
+WALK_EARLY = """name: walk-early
+description: stand one second, then march on the spot (no calibration prelude, so use a saved calibration)
+steps:
+  - {action: idle, duration_s: 1}
+  - {action: walk_in_place, cadence_spm: 110, duration_s: .inf}
+"""
 
 
 @pytest.fixture(scope="session")
@@ -31,7 +39,7 @@ def x_display():
 
 @pytest.fixture
 def x_observer(x_display):
-    """A fresh X client with a focused full-screen window; the pointer starts at helpers.POINTER_START."""
+    """A fresh X client with a focused full-screen window; the pointer starts at x11.POINTER_START."""
     observer = XObserver(x_display)
     try:
         yield observer
@@ -63,4 +71,11 @@ def fps_calibration(tmp_path_factory):
     done = subprocess.run([sys.executable, "-m", "bodypad", "calibrate", f"sim://calibration?speed=max&{SIM_RATE}",
                            "-o", str(path)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0 and path.exists(), done.stdout + done.stderr
+    return path
+
+
+@pytest.fixture(scope="module")
+def walk_early(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("scenario") / "walk-early.yaml"
+    path.write_text(WALK_EARLY)
     return path

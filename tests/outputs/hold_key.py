@@ -60,7 +60,7 @@ def main() -> int:
     output, key = sys.argv[1], sys.argv[2]
     options = {"settle_s": float(sys.argv[3])} if len(sys.argv) > 3 else {}
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-    from tests.outputs.helpers import TickSource
+    from tests.support.outputs import TickSource
 
     backend = create_backend(output, **options)
     pipeline = Pipeline(TickSource(rate_hz=100), [HoldStage(key), OutputStage(backend), Announce()])

@@ -38,7 +38,7 @@ fi
 # the host (seconds here, minutes under emulation); the guest reads the file through its view of /.
 EXPECTED=$(mktemp "${TMPDIR:-/tmp}/bodypad-flight-expected.XXXXXX")
 trap 'rm -f "$EXPECTED"' EXIT
-(cd "$ROOT" && .venv/bin/python -m tests.outputs.flight_run "$EXPECTED")
+(cd "$ROOT" && .venv/bin/python -m tests.support.flight_run "$EXPECTED")
 # The guest runs with a clean environment, / read-only and TMPDIR=/run (a tmpfs).
 start=$(date +%s)
 status=0

@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import time
 
-from tests.outputs.helpers import SIM_RATE
-from tests.outputs.test_run_x11 import bodypad_run, keys_only, wait_for_press, walk_early  # noqa: F401
+from tests.support.x11 import SIM_RATE, bodypad_run, keys_only, wait_for_press
 
 
 def type_key(display_name: str, keysym_name: str) -> None:
@@ -29,7 +28,7 @@ def type_key(display_name: str, keysym_name: str) -> None:
         d.close()
 
 
-def test_f9_on_the_desktop_pauses_the_fps_profile_and_releases_w(walk_early, fps_calibration,  # noqa: F811
+def test_f9_on_the_desktop_pauses_the_fps_profile_and_releases_w(walk_early, fps_calibration,
                                                                  x_observer, x_display):
     proc = bodypad_run(f"sim://{walk_early}?{SIM_RATE}", fps_calibration, "--profile", "fps", "--output", "pynput",
                        "--duration", "120", display=x_display)

@@ -21,8 +21,8 @@ from bodypad.rules import RulesStage, load_profile, make_frame
 from bodypad.rules.engine import output_routes
 from bodypad.stages import build_stages
 from bodypad.transports import open_source
-from tests.outputs import flight_run
-from tests.outputs.helpers import ScriptStage
+from tests.support import flight_run
+from tests.support.outputs import ScriptStage
 
 
 class Recorders(dict):

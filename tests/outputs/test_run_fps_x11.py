@@ -11,7 +11,7 @@ import os
 import subprocess
 import sys
 
-from tests.outputs.helpers import POINTER_START
+from tests.support.x11 import POINTER_START
 
 SCENARIO = """name: e2e-fps
 prelude: calibration

@@ -21,61 +21,18 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
 
-from tests.outputs import flight_run
-from tests.outputs.helpers import SIM_RATE
+from tests.support import flight_run
+from tests.support.x11 import SIM_RATE, bodypad_run, keys_only, wait_for_press
 
 #: Signal (or exception) to KeyRelease must take less than this (seconds).
 RELEASE_WITHIN_S = 0.100
-WALK_EARLY = """name: walk-early
-description: stand one second, then march on the spot (no calibration prelude, so use a saved calibration)
-steps:
-  - {action: idle, duration_s: 1}
-  - {action: walk_in_place, cadence_spm: 110, duration_s: .inf}
-"""
 #: Shin sensors (ids 8, 9): gait.walking reads them, so the walk rule goes stale when they fall silent.
 SILENCE_AT_S = 5.0
 SILENT_SHINS = f"dropout=8:{SILENCE_AT_S:g}-600,9:{SILENCE_AT_S:g}-600"
-
-
-@pytest.fixture(scope="module")
-def walk_early(tmp_path_factory) -> Path:
-    path = tmp_path_factory.mktemp("scenario") / "walk-early.yaml"
-    path.write_text(WALK_EARLY)
-    return path
-
-
-def bodypad_run(source: str, calibration: Path, *args: str, display: str | None = None,
-                **popen: object) -> subprocess.Popen:
-    env = {**os.environ, **({"DISPLAY": display} if display else {})}
-    return subprocess.Popen([sys.executable, "-m", "bodypad", "run", source, "--calibration", str(calibration),
-                             "--quiet", *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            **popen)
-
-
-def wait_for_press(x_observer, proc: subprocess.Popen, key: str = "w", timeout: float = 90.0) -> float:
-    """The arrival time of KeyPress `key`; when the run ends first or times out, fails with what it printed."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and proc.poll() is None:
-        try:
-            return x_observer.wait_for(f"KeyPress {key}", timeout=0.5)
-        except TimeoutError:
-            continue
-    proc.kill()
-    out, err = proc.communicate()
-    pytest.fail(f"no KeyPress {key} (exit status {proc.returncode}); X saw {x_observer.collect(0.1)}; the run printed:"
-                f"\n{out[-2000:]}\n{err[-4000:]}")
-
-
-def keys_only(lines: list[str]) -> list[str]:
-    """X events without pointer motion (the turn rule may move the pointer a little while marching)."""
-    return [line for line in lines if not line.startswith("MotionNotify")]
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])

@@ -11,7 +11,7 @@ from bodypad.events import MouseMove, Neutral, Press, Release, SetAxis, Tap
 from bodypad.outputs import OutputStage, StallWatchdog, create_backend
 from bodypad.pipeline import Pipeline
 from bodypad.transports import open_source
-from tests.outputs.helpers import PausingSource, ScriptStage
+from tests.support.outputs import PausingSource, ScriptStage
 
 
 def wait_until(predicate, timeout=2.0):

@@ -22,8 +22,8 @@ from bodypad.events import MouseMove, Press, Release, SetAxis, SetHat, Tap
 from bodypad.outputs import OutputStage, create_backend
 from bodypad.outputs.layout import GAMEPAD
 from bodypad.pipeline import Pipeline
-from tests.outputs import flight_run
-from tests.outputs.helpers import HOLD_SCRIPT, ScriptStage, TickSource
+from tests.support import flight_run
+from tests.support.outputs import HOLD_SCRIPT, ScriptStage, TickSource
 
 HAVE_UINPUT = os.path.exists("/dev/uinput")
 if not HAVE_UINPUT and os.environ.get("BODYPAD_REQUIRE_UINPUT") == "1":

@@ -13,7 +13,8 @@ from bodypad.events import MouseMove, Press, Release, Tap
 from bodypad.outputs import OutputStage
 from bodypad.pipeline import Pipeline
 from bodypad.transports import open_source
-from tests.outputs.helpers import POINTER_START, PausingSource, ScriptStage
+from tests.support.outputs import PausingSource, ScriptStage
+from tests.support.x11 import POINTER_START
 
 #: An exception to KeyRelease must be faster than this (seconds).
 RELEASE_WITHIN_S = 0.100

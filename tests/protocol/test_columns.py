@@ -21,8 +21,8 @@ from bodypad.protocol.crc import crc16_ccitt_false
 from bodypad.protocol.framing import MAX_ENCODED_FRAME, decode_encoded_frame, encode_raw_frame
 from bodypad.protocol.packets import HEADER, PacketType
 from bodypad.protocol.sequence import SequenceStats, observe_sequences
-from tests.protocol.test_framer import feed_in_chunks
-from tests.protocol.vectors import bad_frames, golden_frames, packet_from_fields
+from tests.support.framing import feed_in_chunks
+from tests.support.vectors import bad_frames, golden_frames, packet_from_fields
 
 SAMPLE_SIZE = len(encode_packet(Sample(1, 1, 1, (1, 1, 1), (1, 1, 1)))) - 1
 SAMPLE_MAG_SIZE = len(encode_packet(Sample(1, 1, 1, (1, 1, 1), (1, 1, 1), (1, 1, 1)))) - 1

@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from bodypad.protocol import Framer, Hello, Sample, Status, encode_packet
 from bodypad.protocol.framing import MAX_ENCODED_FRAME
+from tests.support.framing import feed_in_chunks
 
 int16 = st.integers(-32768, 32767)
 triple = st.tuples(int16, int16, int16)
@@ -26,16 +27,6 @@ packets = st.one_of(samples, hellos, statuses)
 segments = st.lists(st.one_of(st.tuples(st.just("frame"), packets),
                               st.tuples(st.just("junk"), st.binary(min_size=1, max_size=80))),
                     max_size=25)
-
-
-def feed_in_chunks(framer, data, cuts):
-    out = []
-    points = sorted({c % (len(data) + 1) for c in cuts})
-    start = 0
-    for point in points + [len(data)]:
-        out += framer.feed(data[start:point])
-        start = point
-    return out
 
 
 @settings(max_examples=300, suppress_health_check=[HealthCheck.too_slow])

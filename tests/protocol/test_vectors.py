@@ -9,7 +9,7 @@ from bodypad.protocol.cobs import cobs_decode
 from bodypad.protocol.crc import crc16_ccitt_false
 from bodypad.protocol.framing import decode_encoded_frame
 from bodypad.protocol.packets import RADIO_PAYLOAD_MAX, PacketType, raw_frame_size
-from tests.protocol.vectors import bad_frames, golden_frames, packet_from_fields
+from tests.support.vectors import bad_frames, golden_frames, packet_from_fields
 
 GOLDEN = golden_frames()
 

@@ -1,11 +1,10 @@
 """Hot reload: a changed profile is reloaded, a broken edit keeps the last good one, a switch releases all."""
 
-import os
-
 import pytest
 
 from bodypad.events import Neutral, Press
 from bodypad.rules import LiveEngine, ProfileError, ProfileWatcher, make_frame
+from tests.support.reload import write
 
 GOOD = """\
 bodypad_profile: 1
@@ -16,13 +15,6 @@ rules:
 """
 OTHER_KEY = GOOD.replace("{key: w}", "{key: up}")
 BROKEN = GOOD.replace("gait.walking", "gait.walkin")
-
-
-def write(path, text, bump_ns=0):
-    path.write_text(text)
-    if bump_ns:  # make sure the modification time differs even on coarse-grained file systems
-        st = os.stat(path)
-        os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + bump_ns))
 
 
 def test_watcher_reports_changes_only(tmp_path):

@@ -6,8 +6,7 @@ import pytest
 from bodypad.sim import MotionFileError
 from bodypad.sim.bvh import parse_bvh
 from bodypad.sim.retarget import load_bvh_motion
-
-from .conftest import decode
+from tests.support.sim import decode
 
 SMALL = """HIERARCHY
 ROOT Hips

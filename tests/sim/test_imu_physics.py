@@ -10,8 +10,7 @@ from bodypad.core.quat import rotate
 from bodypad.sim.placement import PAPER_PLACEMENT, Placement
 from bodypad.sim.scenario import ScenarioMotion, load_scenario, parse_scenario
 from bodypad.sim.simulation import Simulation
-
-from .conftest import decode
+from tests.support.sim import decode
 
 G = 9.80665
 STATIC_YAML = "sway: 0\nsteps:\n  - {action: n_pose, duration_s: .inf}\n"

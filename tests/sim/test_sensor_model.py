@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from bodypad.sim.sensor_model import PRESETS, quantise
-
-from .conftest import decode
+from tests.support.sim import decode
 
 G = 9.80665
 

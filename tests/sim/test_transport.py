@@ -7,8 +7,7 @@ from bodypad.errors import SourceURLError
 from bodypad.protocol import Framer, Hello, Sample, Status
 from bodypad.sim import ScenarioError
 from bodypad.transports import open_source
-
-from .conftest import decode, drain
+from tests.support.sim import decode, drain
 
 
 def stream(url: str) -> bytes:

@@ -17,7 +17,7 @@ from bodypad.stages.features import FeaturesStage
 from bodypad.stages.fusion import FusionStage
 from bodypad.stages.skeleton import SkeletonStage
 from bodypad.transports import open_source
-from tests.skeleton.helpers import Keep
+from tests.support.stages import Keep
 
 SCENARIO = """\
 name: turn-recenter-jump

@@ -10,7 +10,7 @@ from bodypad.pipeline import Pipeline
 from bodypad.stages.fusion import FusionStage
 from bodypad.stages.skeleton import SkeletonStage
 from bodypad.transports import open_source
-from tests.skeleton.helpers import Keep
+from tests.support.stages import Keep
 
 #: Stated accuracy of the recovered mounting (sensor -> segment), degrees.
 MOUNT_TOLERANCE_DEG = 5.0

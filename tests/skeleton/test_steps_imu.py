@@ -19,7 +19,7 @@ from bodypad.sim.simulation import Simulation
 from bodypad.stages import pose_stages
 from bodypad.stages.fusion import FusionStage
 from bodypad.transports import open_source
-from tests.skeleton.helpers import Keep
+from tests.support.stages import Keep
 
 RATE_HZ = 100.0
 

@@ -14,7 +14,7 @@ from bodypad.protocol.chunk import Chunk
 from bodypad.protocol.timebase import DeviceClock
 from bodypad.stages.fusion import FusionStage
 from bodypad.transports import open_source
-from tests.sim.conftest import drain
+from tests.support.sim import drain
 
 
 class Last:

@@ -21,6 +21,7 @@ from bodypad.protocol import Framer, Hello, ImuModel, Packet, Sample, encode_pac
 from bodypad.transports import open_source
 from bodypad.transports.serial_port import SerialTransport, open_failure
 from bodypad.transports.url import SourceURL
+from tests.support.serial import repoint, write_all
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="pseudo-terminals need POSIX")
 
@@ -56,12 +57,6 @@ def bursts(n_bursts: int, seed: int = 7, first_seq: int = 65_400) -> list[list[S
     return out
 
 
-def write_all(fd: int, data: bytes) -> None:
-    view = memoryview(data)
-    while view:
-        view = view[os.write(fd, view):]
-
-
 class PacedWriter(threading.Thread):
     """Writes each burst of frames to `fd` at its scheduled time (every BURST_S seconds)."""
 
@@ -91,19 +86,6 @@ def read_packets(t: SerialTransport, framer: Framer, want: int, limit_s: float) 
             chunks.append(chunk)
             packets.extend(framer.feed(chunk.data))
     return packets, chunks
-
-
-@pytest.fixture
-def pty_pair():
-    master, slave = os.openpty()
-    fds = {"master": master, "slave": slave}
-    yield fds
-    for fd in fds.values():
-        if fd is not None:
-            try:
-                os.close(fd)
-            except OSError:
-                pass
 
 
 def test_ten_sensors_at_200_hz_arrive_intact(pty_pair):
@@ -143,13 +125,6 @@ def test_ten_sensors_at_200_hz_arrive_intact(pty_pair):
     assert len(chunks) < total_bytes / 50
     stamps = [c.t_s for c in chunks]
     assert stamps == sorted(stamps) and t0_s <= stamps[0] and stamps[-1] <= t0_s + elapsed_s
-
-
-def repoint(link, target) -> None:
-    """Point symlink `link` at `target` atomically, the way udev updates /dev/serial/by-id."""
-    tmp_link = link.with_name(link.name + ".tmp")
-    tmp_link.symlink_to(target)
-    os.replace(tmp_link, link)
 
 
 def test_unplug_and_replug_at_the_same_path(pty_pair, tmp_path):

@@ -15,7 +15,7 @@ from bodypad.core.skeleton import SEGMENT_INDEX
 from bodypad.pipeline import Pipeline
 from bodypad.transports import open_source
 from bodypad.viewer import ViewerServer, ViewerStage
-from tests.viewer.helpers import PipelineThread, TruthPoseStage, browser_page, chromium_available
+from tests.support.viewer import COLOURS, PipelineThread, TruthPoseStage, browser_page, chromium_available
 
 pytest.importorskip("playwright.sync_api", reason="pip install playwright (drives /usr/bin/chromium)")
 pytestmark = pytest.mark.skipif(not chromium_available(),
@@ -25,7 +25,6 @@ STALE, ROM = "left_shin", "right_forearm"
 RULES = {"profile": "fps", "layer": "default", "paused": False, "held": ["key:w"],
          "rules": [{"name": "walk", "target": "key:w", "armed": True, "firing": True, "held": ["key:w"]},
                    {"name": "fire", "target": "mouse:left", "armed": True, "firing": False, "held": []}]}
-COLOURS = {"ok": (53, 196, 106), "stale": (140, 147, 157), "rom": (255, 77, 77)}  # viewer.js COLOURS
 
 
 @pytest.fixture

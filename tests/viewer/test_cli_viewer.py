@@ -15,8 +15,7 @@ import urllib.request
 import numpy as np
 import pytest
 
-from tests.viewer.helpers import browser_page, chromium_available
-from tests.viewer.test_browser import COLOURS
+from tests.support.viewer import COLOURS, browser_page, chromium_available
 
 pytest.importorskip("playwright.sync_api", reason="pip install playwright (drives /usr/bin/chromium)")
 pytestmark = pytest.mark.skipif(not chromium_available(), reason="apt-get install chromium")

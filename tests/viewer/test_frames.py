@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from bodypad.core.pose import GaitState, LegGait, Pose
-from bodypad.core.skeleton import JOINTS, SEGMENT_INDEX, SEGMENT_NAMES, Skeleton
+from bodypad.core.pose import GaitState, LegGait
+from bodypad.core.skeleton import JOINTS, SEGMENT_INDEX, SEGMENT_NAMES
 from bodypad.rules.frame import Feature
 from bodypad.viewer.frames import (
     calibration_guidance,
@@ -17,14 +17,7 @@ from bodypad.viewer.frames import (
     snapshot,
     topology,
 )
-
-
-def make_pose(t_s=1.25, **kw):
-    joints = Skeleton.from_height(1.75).rest_joint_positions_m((0.0, 0.0, 0.93))
-    fields = dict(t_s=t_s, joint_m=joints, segment_quat=np.tile([1.0, 0, 0, 0], (14, 1)),
-                  segment_fresh=np.ones(14, bool), segment_rate_rad_s=np.zeros((14, 3)), calibrated=True)
-    fields.update(kw)
-    return Pose(**fields)
+from tests.support.viewer import make_pose
 
 
 def test_segment_state_rom_wins_over_stale():

@@ -10,7 +10,7 @@ import pytest
 from bodypad.errors import BodypadError
 from bodypad.viewer import ViewerPortInUseError, ViewerServer
 from bodypad.viewer.frames import snapshot
-from tests.viewer.test_frames import make_pose
+from tests.support.viewer import make_pose, open_stream
 
 
 def get(server, path, host=None):
@@ -20,16 +20,6 @@ def get(server, path, host=None):
     body = response.read()
     conn.close()
     return response.status, response.getheader("Content-Type"), body
-
-
-def open_stream(port, rcvbuf=None):
-    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    if rcvbuf is not None:
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
-    sock.settimeout(5)
-    sock.connect(("127.0.0.1", port))
-    sock.sendall(b"GET /stream HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n")
-    return sock
 
 
 def read_until(sock, marker, limit_s=5.0):

@@ -11,9 +11,7 @@ from bodypad.pipeline import Pipeline
 from bodypad.rules.frame import Feature
 from bodypad.transports import open_source
 from bodypad.viewer import ViewerStage, add_viewer, find_pose
-from tests.viewer.helpers import TruthPoseStage
-from tests.viewer.test_frames import make_pose
-from tests.viewer.test_server import open_stream
+from tests.support.viewer import TruthPoseStage, make_pose, open_stream
 
 
 class FakeClock:

@@ -1,7 +1,7 @@
 name: flight-short
 description: >
   A few seconds for the flight profile (no calibration prelude): bank right, pitch, raise the left
-  hand (button A), stand. Short, for the emulated uinput VM (tests/outputs/flight_run.py).
+  hand (button A), stand. Short, for the emulated uinput VM (tests/support/flight_run.py).
 steps:
   - {action: idle, duration_s: 0.2}
   - {action: airplane, bank_deg: 25, duration_s: 1.0, blend_s: 0.4}

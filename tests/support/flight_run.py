@@ -9,7 +9,7 @@ keyboard. The pose is the simulator's ground truth (`build_stages(truth_skeleton
 sample rate and as fast as possible (one tick per sample, so every run makes the same events):
 under the VM's emulated CPU the whole run takes a few seconds of host time times ~25.
 
-    python -m tests.outputs.flight_run FILE     # write the record run's calls as JSON to FILE
+    python -m tests.support.flight_run FILE     # write the record run's calls as JSON to FILE
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[2]
-SCENARIO = Path(__file__).resolve().parent / "data" / "flight-short.yaml"
+SCENARIO = ROOT / "tests" / "outputs" / "data" / "flight-short.yaml"
 SOURCE_URL = f"sim://{SCENARIO}?rate_hz=10&speed=max&duration_s=3.6"
 #: The output rules without their own go to, as with ``--output gamepad``.
 DEFAULT_OUTPUT = "gamepad"

@@ -1,9 +1,10 @@
-"""Test helpers: poses from the simulator's ground truth, a pipeline in a thread, a headless browser."""
+"""For the viewer tests: poses (at rest, the simulator's truth), a pipeline in a thread, the stream, a browser."""
 
 from __future__ import annotations
 
 import contextlib
 import shutil
+import socket
 import tempfile
 import threading
 from collections import OrderedDict
@@ -12,12 +13,22 @@ from collections.abc import Iterator, Sequence
 import numpy as np
 
 from bodypad.core.pose import Pose
-from bodypad.core.skeleton import SEGMENT_INDEX, SEGMENT_NAMES
+from bodypad.core.skeleton import SEGMENT_INDEX, SEGMENT_NAMES, Skeleton
 from bodypad.pipeline import Pipeline, Tick
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+COLOURS = {"ok": (53, 196, 106), "stale": (140, 147, 157), "rom": (255, 77, 77)}  # viewer.js COLOURS
+
+
+def make_pose(t_s=1.25, **kw):
+    """The rest pose at `t_s`, every segment fresh and calibrated; `kw` replaces any `Pose` field."""
+    joints = Skeleton.from_height(1.75).rest_joint_positions_m((0.0, 0.0, 0.93))
+    fields = dict(t_s=t_s, joint_m=joints, segment_quat=np.tile([1.0, 0, 0, 0], (14, 1)),
+                  segment_fresh=np.ones(14, bool), segment_rate_rad_s=np.zeros((14, 3)), calibrated=True)
+    fields.update(kw)
+    return Pose(**fields)
 
 
 class TruthPoseStage:
@@ -125,3 +136,14 @@ def browser_page(width: int = 1000, height: int = 700) -> Iterator[object]:
                 context.close()
     finally:
         shutil.rmtree(profile, ignore_errors=True)
+
+
+def open_stream(port, rcvbuf=None):
+    """A socket that sent ``GET /stream`` to the viewer on `port` (receive buffer `rcvbuf` when given)."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    if rcvbuf is not None:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+    sock.settimeout(5)
+    sock.connect(("127.0.0.1", port))
+    sock.sendall(b"GET /stream HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n")
+    return sock

@@ -1,4 +1,4 @@
-"""Shared by the skeleton tests."""
+"""Pass-through pipeline stages for the tests: `Keep` records every value at its place and passes it on."""
 
 
 class Keep:
