@@ -2,7 +2,7 @@
 
 The FPS demo runs through the whole pipeline (fusion, skeleton with calibration, features, rules,
 in-memory output) as fast as possible, twice: without a viewer, then with `ViewerServer` +
-`ViewerStage` wired as `bodypad run --viewer` wires them and a client reading the SSE stream the
+`ViewerFeed` wired as `bodypad run --viewer` wires them and a client reading the SSE stream the
 whole time. Per-tick wall time (p50, p99) and total wall time are compared.
 
 Usage: python bench/viewer_overhead.py [--seconds 45] [--json]
@@ -44,14 +44,13 @@ def run(seconds: float, viewer: bool) -> dict[str, Any]:
     stop = threading.Event()
     counts = {"frames": 0}
     if viewer:
-        from bodypad.viewer import ViewerServer, add_viewer
+        from bodypad.viewer import ViewerFeed, ViewerServer
 
         server = ViewerServer(port=0).start()
-        stage = add_viewer(stages, server)
     pipeline = Pipeline(source, stages)
     client = None
     if server is not None:
-        stage.attach(pipeline)
+        pipeline.add_observer(ViewerFeed(server).attach(pipeline))
         client = threading.Thread(target=_read_stream, args=(server.url, stop, counts), daemon=True)
         client.start()
         time.sleep(0.2)

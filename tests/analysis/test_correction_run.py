@@ -131,10 +131,17 @@ def test_correction_user_errors_are_one_line(files, tmp_path, make, extra, needl
     assert "train-correction" in lines[0] and "Traceback" not in out.stderr
 
 
-def test_stage_passes_non_poses_through(files):
+def test_the_stage_corrects_the_joints_and_keeps_the_rest_of_the_pose(files):
+    from bodypad.core.pose import Pose
+
     body, model = files
     stage = CorrectionStage.from_file(model, WRONG_BODY)
-    assert stage.process(None) is None
-    marker = object()
-    assert stage.process(marker) is marker
-    assert stage.cost_ms()["count"] == 0
+    truth = open_source("sim://tour?speed=max").simulation.truth(np.array([3.0]))
+    quat = truth.segment_quat[0]
+    posed = WRONG_BODY.forward_kinematics(truth.pelvis_m, truth.segment_quat)[0]
+    pose = Pose(3.0, posed, quat, np.ones(14, dtype=bool), np.zeros((14, 3)), calibrated=True)
+    out = stage.process(pose)
+    assert out is not pose and out.segment_quat is quat and out.t_s == 3.0 and out.calibrated
+    # closer to the true joints than the wrongly sized body put them
+    assert np.abs(out.joint_m - truth.joint_m[0]).max() < np.abs(posed - truth.joint_m[0]).max()
+    assert stage.cost_ms()["count"] == 1

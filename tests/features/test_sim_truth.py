@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from bodypad.core.feature_catalog import FEATURES
-from bodypad.pipeline.values import FeatureTick
+from bodypad.pipeline.sensors import SensorTable
+from bodypad.pipeline.values import FeatureTick, Tick
 from bodypad.sim.scenario import read_scenario
 from bodypad.stages.features import FeaturesStage
 from bodypad.stages.truth import TruthPoseStage
@@ -19,10 +20,9 @@ LEAN_TOL_DEG = 0.5  # sway on top of the scripted lean
 SWIPE_DELAY_TOL_S = 0.1
 
 
-class _Tick:
-    def __init__(self, t_s: float) -> None:
-        self.t_s = t_s
-        self.sensors = None
+def _tick(t_s: float) -> Tick:
+    """A tick at `t_s` from a sensor table that has seen no sensor, so none is stale."""
+    return Tick(t_s, (), SensorTable())
 
 
 #: The demo scenarios start with the calibration routine (``prelude: calibration``); scripted times
@@ -35,7 +35,7 @@ def play(name: str, until_s: float):
     truth, features = TruthPoseStage(sim), FeaturesStage()
     frames = []
     for k in range(int(until_s * 200)):
-        tick = features.process(truth.process(_Tick(k / 200)))
+        tick = features.process(truth.process(_tick(k / 200)))
         frames.append((tick.t_s, tick.features))
     return sim, frames
 
@@ -86,11 +86,10 @@ def test_every_demo_swipe_is_one_event_in_its_direction_near_mid_sweep():
         assert abs(t - e.t_active_s) <= SWIPE_DELAY_TOL_S
 
 
-def test_the_stage_returns_feature_ticks_and_passes_none_on():
+def test_the_stage_returns_feature_ticks():
     stage = FeaturesStage()
-    assert stage.process(None) is None
     sim = open_source("sim://still?speed=max").simulation
-    tick = stage.process(TruthPoseStage(sim).process(_Tick(0.5)))
+    tick = stage.process(TruthPoseStage(sim).process(_tick(0.5)))
     assert isinstance(tick, FeatureTick) and tick.t_s == 0.5 and set(tick.features) == set(FEATURES)
     assert stage.status()["ticks"] == 1
 

@@ -31,9 +31,10 @@ def test_process_applies_in_order_syncs_once_and_passes_the_events_on():
     assert out.calls == [("press", "w"), ("move", 1, 2), ("press", "mouse_left"), ("release", "mouse_left")]
     assert out.syncs == 1
     assert stage.process([]) == [] and out.syncs == 1  # nothing to deliver
-    assert stage.process(Release("w")) == (Release("w"),)  # a single event is accepted too
-    with pytest.raises(TypeError, match="expected a list of input events"):
-        stage.process({"not": "events"})
+    assert stage.process((Release("w"),)) == (Release("w"),)  # a tuple is a sequence too
+    for wrong in (Release("w"), {"not": "events"}):  # a chain built wrong says so at its first tick
+        with pytest.raises(TypeError, match="expected a list of input events"):
+            stage.process(wrong)
     stage.close()
     assert out.closed and out.held.neutral
     assert stage.status() == {"backend": "record", "ticks": 3, "events": 4, "stalls": 0, "held": []}

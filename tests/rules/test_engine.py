@@ -102,15 +102,14 @@ def test_hotkeys_switch_layers_pause_and_recenter():
     assert eng.hotkey("f9") == [] and not eng.paused
     assert eng.hotkey("q") == [] and eng.hotkey("not a key") == []
     eng.update(frame(lean=7.0), 0.3)
-    eng.hotkey("f8", 0.35)
-    assert eng.offsets["torso.lean_roll_deg"] == 7.0 and eng.recentered_at_s == 0.35
-    eng.update(frame(lean=0.0), 0.4)
-    assert eng.update(frame(lean=12.0), 0.5) == [SetAxis("left_x", 0.5, 0.5)]
+    assert eng.hotkey("f8", 0.35) == [] and eng.recenters == 1 and eng.recentered_at_s == 0.35
+    # the engine only counts it: the features stage owns the neutral posture (see test_stage.py)
+    assert eng.update(frame(lean=12.0), 0.5) == [SetAxis("left_x", 1.0, 0.5)]  # 12 deg as given, not 12 - 7
     with pytest.raises(ValueError):
         eng.set_layer("boat")
 
 
-def test_recenter_by_gesture_shifts_relative_features_only():
+def test_recenter_by_gesture_is_counted_for_the_pipeline_and_shifts_nothing_itself():
     eng = Engine(profile_from_text("""\
 bodypad_profile: 1
 rules:
@@ -120,22 +119,15 @@ rules:
   - name: lean
     when: {feature: torso.lean_roll_deg, above: 5}
     do: {key: e}
-  - name: high
-    when: {feature: right_hand.height_above_head_m, above: 0.1}
-    do: {key: h}
 """))
 
-    def f(hands, lean, hand):
-        return make_frame({"hands.distance_m": hands, "torso.lean_roll_deg": lean,
-                           "right_hand.height_above_head_m": hand})
+    def f(hands, lean):
+        return make_frame({"hands.distance_m": hands, "torso.lean_roll_deg": lean})
 
-    assert eng.update(f(0.5, 0.0, 0.0), 0.0) == []
-    assert eng.update(f(0.05, 8.0, 0.2), 0.1) == [Press("e", 0.1), Press("h", 0.1)]
-    assert eng.offsets == {"torso.lean_roll_deg": 8.0}
-    # the standing posture of 8 deg is now zero: lean releases, the hand height is not relative
-    assert eng.update(f(0.5, 8.0, 0.2), 0.2) == [Release("e", 0.2)]
-    assert eng.update(f(0.5, 14.0, 0.2), 0.3) == [Press("e", 0.3)]
-    assert eng.state()["offsets"] == {"torso.lean_roll_deg": 8.0}
+    assert eng.update(f(0.5, 0.0), 0.0) == []
+    assert eng.update(f(0.05, 8.0), 0.1) == [Press("e", 0.1)]
+    assert eng.recenters == 1 and eng.recentered_at_s == 0.1 and "offsets" not in eng.state()
+    assert eng.update(f(0.5, 8.0), 0.2) == []  # the rules see the frame as given: the neutral is upstream
 
 
 def test_release_all_and_device_routing():

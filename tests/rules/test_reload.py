@@ -106,15 +106,18 @@ def test_live_engine_switches_profiles_and_releases_everything(tmp_path):
     assert live.close(1.1) == [Neutral(None, "rules stopped", 1.1)]
 
 
-def test_reload_keeps_recenter_offsets(tmp_path):
+def test_reload_keeps_the_recenter_count_per_engine(tmp_path):
+    """A recenter before a reload stays done: the neutral posture lives in the features stage, which a
+    reload does not touch; the new engine counts its own recenters from zero."""
     path = tmp_path / "p.yaml"
     write(path, GOOD.replace("rules:", "hotkeys: {f8: {recenter: true}}\nrules:"))
     live = LiveEngine(path)
     live.update(make_frame({"gait.walking": False, "torso.lean_roll_deg": 4.0}), 0.0)
     live.engine.hotkey("f8")
+    before = live.engine
     write(path, OTHER_KEY, bump_ns=10**6)
     live.poll(1.0)
-    assert live.engine.offsets == {"torso.lean_roll_deg": 4.0}
+    assert before.recenters == 1 and live.engine is not before and live.engine.recenters == 0
 
 
 def test_live_engine_checks_again_when_the_source_clock_goes_back(tmp_path):

@@ -4,7 +4,7 @@ import pytest
 
 from bodypad.errors import UsageError
 from bodypad.events import Neutral, Press
-from bodypad.pipeline.values import FeatureTick
+from bodypad.pipeline.values import HOTKEY, TOGGLE_PAUSE, FeatureTick, Request
 from bodypad.rules import SHIPPED, RulesStage, load_profile, make_frame, shipped_profile
 
 
@@ -15,16 +15,23 @@ def test_stage_runs_a_profile_file_and_always_returns_a_list(tmp_path):
     stage = RulesStage(path)
     assert stage.name == "rules"
     assert stage.process(FeatureTick(0.0, make_frame({"gait.walking": False}))) == []
-    assert stage.process((0.1, make_frame({"gait.walking": True}))) == [Press("w", 0.1)]
+    assert stage.process(FeatureTick(0.1, make_frame({"gait.walking": True}))) == [Press("w", 0.1)]
     assert stage.state()["held"] == ["w"]
     assert stage.engine.summary() == "profile p: holding w"
     assert stage.hotkey("f9") == [Neutral(("w",), "rule 'walk': paused", 0.1)]
     assert stage.engine.summary() == "profile p PAUSED: holding nothing"
-    stage.queue_hotkey("F9")  # from a listener thread: applied at the next tick
+    stage.handle_request(Request(HOTKEY, "F9"))  # a desktop hotkey through the pipeline: applied at the next tick
     assert stage.engine.paused
-    assert stage.process((0.2, make_frame({"gait.walking": False}))) == []
+    assert stage.process(FeatureTick(0.2, make_frame({"gait.walking": False}))) == []
     assert not stage.engine.paused
-    assert stage.process((0.3, make_frame({"gait.walking": True}))) == [Press("w", 0.3)]
+    assert stage.process(FeatureTick(0.3, make_frame({"gait.walking": True}))) == [Press("w", 0.3)]
+    stage.handle_request(Request(TOGGLE_PAUSE))  # the console's p: the pause's releases go out with the next tick
+    assert stage.process(FeatureTick(0.4, make_frame({"gait.walking": True}))) == [
+        Neutral(("w",), "rule 'walk': paused", 0.4)]
+    stage.handle_request(Request("something else"))  # requests for other stages are ignored
+    assert stage.process(FeatureTick(0.5, make_frame({"gait.walking": True}))) == [] and stage.engine.paused
+    stage.handle_request(Request(TOGGLE_PAUSE))
+    assert stage.process(FeatureTick(0.6, make_frame({"gait.walking": True}))) == [] and not stage.engine.paused
     stage.close()
     assert stage.engine.held == []
 

@@ -194,13 +194,20 @@ def test_a_block_with_hellos_inside_fuses_as_the_ticks_one_by_one(tmp_path):
     assert 9 in got[-1].quat and run_block.status()["sensors"] == run_one.status()["sensors"]
 
 
-def test_packed_values_unpack_equal_in_the_same_order():
+def test_packed_ticks_unpack_equal_in_the_same_order():
+    from bodypad.pipeline.split import pack_ticks, unpack_ticks
+    from bodypad.pipeline.values import FrontTick
+
     url = "sim://fps-demo?speed=max&duration_s=3&seed=1&loss=0.05"
     stage = FusionStage()
     stage.earlier_for = frozenset({0, 4})
     _, values = _folded_run(stage, url)
     values = [None, *values[:40], None, *values[40:]]
-    back = FusionStage.unpack_values(pickle.loads(pickle.dumps(FusionStage.pack_values(values))))
+    ticks = [FrontTick(v, 1 + i % 3, 1e-5 * i, 2e-5 * i, v is not None) for i, v in enumerate(values)]
+    back_ticks = unpack_ticks(pickle.loads(pickle.dumps(pack_ticks(ticks))))
+    assert [(t.chunks, t.decode_s, t.first_s, t.first_ran) for t in back_ticks] == [
+        (t.chunks, t.decode_s, t.first_s, t.first_ran) for t in ticks]
+    back = [t.value for t in back_ticks]
     assert len(back) == len(values) > 100
     for a, b in zip(values, back, strict=True):
         assert (a is None) == (b is None)

@@ -1,7 +1,7 @@
 """The page in a real browser (headless Debian Chromium driven by Playwright, TESTING.md "The viewer").
 
 A real pipeline runs `sim://fps-demo` in real time; a test stage turns the simulator's ground truth
-into Poses (standing in for the skeleton stage), the ViewerStage publishes them, and the page's own
+into Poses (standing in for the skeleton stage), the ViewerFeed publishes them, and the page's own
 record of what it drew is read back and compared with the pipeline's pose at the same frame.
 """
 
@@ -14,7 +14,7 @@ import pytest
 from bodypad.core.skeleton import SEGMENT_INDEX
 from bodypad.pipeline import Pipeline
 from bodypad.transports import open_source
-from bodypad.viewer import ViewerServer, ViewerStage
+from bodypad.viewer import ViewerFeed, ViewerServer
 from tests.viewer.helpers import PipelineThread, TruthPoseStage, browser_page, chromium_available
 
 pytest.importorskip("playwright.sync_api", reason="pip install playwright (drives /usr/bin/chromium)")
@@ -34,11 +34,11 @@ def live():
     source = open_source("sim://fps-demo")
     truth = TruthPoseStage(source.simulation, stale=[STALE], rom=[ROM])
     with ViewerServer(port=0) as server:
-        viewer = ViewerStage(server)
+        viewer = ViewerFeed(server)
         viewer.publish(rules=RULES, features={"torso.lean_roll_deg": (12.0, True)},
                        thresholds={"torso.lean_roll_deg": [15.0]},
                        calibration={"text": "stand still, arms by your sides", "pose": "N-pose", "countdown_s": 3})
-        pipeline = Pipeline(source, [truth, viewer])
+        pipeline = Pipeline(source, [truth], observers=[viewer])
         viewer.attach(pipeline)
         with PipelineThread(pipeline):
             yield server, truth, viewer

@@ -1,16 +1,18 @@
-"""ViewerStage in a pipeline: pass-through, ~60 frames/s, optional fields, never held up by a browser."""
+"""ViewerFeed observing a pipeline: the tick's pose and features, ~60 frames/s, optional fields, never held up
+by a browser."""
 
 import json
 import urllib.request
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from bodypad.pipeline import Pipeline
+from bodypad.pipeline.values import FeatureTick, TickValues
 from bodypad.rules.frame import Feature
+from bodypad.stages import Run
 from bodypad.transports import open_source
-from bodypad.viewer import ViewerStage, add_viewer, find_pose
+from bodypad.viewer import ViewerFeed
 from tests.viewer.helpers import TruthPoseStage
 from tests.viewer.test_frames import make_pose
 from tests.viewer.test_server import open_stream
@@ -24,40 +26,42 @@ class FakeClock:
         return self.t
 
 
-def test_passes_its_input_on_unchanged(server):
-    stage = ViewerStage(server)
-    pose = make_pose()
-    wrapped = SimpleNamespace(pose=pose, features={"torso.lean_roll_deg": Feature(3.0, True)})
-    assert stage.process(pose) is pose
-    stage._next_publish_s = -1.0
-    assert stage.process(wrapped) is wrapped
-    assert stage.process("no pose here") == "no pose here"
-    assert find_pose(wrapped) is pose and find_pose(42) is None
-    assert json.loads(server.latest_json())["features"]["torso.lean_roll_deg"]["value"] == 3.0
+def test_shows_the_latest_pose_of_a_tick_with_its_features(server):
+    feed = ViewerFeed(server)
+    raw, corrected = make_pose(), make_pose()
+    corrected.joint_m[:] += 0.5  # the correction stage's pose comes after the skeleton's: it is the one shown
+    features = FeatureTick(raw.t_s, {"torso.lean_roll_deg": Feature(3.0, True)})
+    feed.observe(TickValues({"skeleton": raw, "correction": corrected, "features": features, "rules": []}))
+    data = json.loads(server.latest_json())
+    assert data["features"]["torso.lean_roll_deg"]["value"] == 3.0
+    np.testing.assert_allclose(data["joints"], corrected.joint_m, atol=6e-6)
+    feed._next_publish_s = -1.0
+    feed.observe(TickValues({"fusion": "orientations, no pose yet"}))
+    assert feed.published == 1 and server.published == 1
 
 
 def test_publishes_at_most_sixty_frames_per_second(server):
     clock = FakeClock()
-    stage = ViewerStage(server, clock=clock)
+    stage = ViewerFeed(server, clock=clock)
     pose = make_pose()
     for _ in range(2000):  # 2 s of 1 kHz ticks
-        stage.process(pose)
+        stage.show(pose)
         clock.t += 0.001
     assert 118 <= stage.published <= 121 and server.published == stage.published
     assert stage.skipped == 2000 - stage.published
 
 
 def test_published_fields_stick_until_replaced(server):
-    stage = ViewerStage(server)
+    stage = ViewerFeed(server)
     stage.publish(calibration="stand still", thresholds={"torso.lean_roll_deg": [15]},
                   features={"torso.lean_roll_deg": (20.0, True)})
-    stage.process(make_pose())
+    stage.show(make_pose())
     data = json.loads(server.latest_json())
     assert data["calibration"]["text"] == "stand still"
     assert data["features"]["torso.lean_roll_deg"]["thresholds"] == [15]
     stage.publish(calibration=None)
     stage._next_publish_s = -1.0
-    stage.process(make_pose())
+    stage.show(make_pose())
     data = json.loads(server.latest_json())
     assert "calibration" not in data and "features" in data
     with pytest.raises(TypeError, match="unknown viewer field"):
@@ -65,7 +69,7 @@ def test_published_fields_stick_until_replaced(server):
 
 
 class RulesLike:
-    """Stands where the rules stage will be: any stage named ``rules`` with a ``state()``."""
+    """Stands where the rules stage will be: a stage with a ``state()``."""
 
     name = "rules"
 
@@ -84,11 +88,11 @@ class RulesLike:
         pass
 
 
-def test_attached_stage_shows_sensor_status_and_rule_states(server):
+def test_attached_feed_shows_sensor_status_and_rule_states(server):
     source = open_source("sim://fps-demo?speed=max&duration_s=1.5")
-    viewer = ViewerStage(server, status_every_s=0.0)
     rules = RulesLike()
-    pipeline = Pipeline(source, [TruthPoseStage(source.simulation), viewer, rules])
+    viewer = ViewerFeed(server, run=Run(rules=rules), status_every_s=0.0)  # type: ignore[arg-type]
+    pipeline = Pipeline(source, [TruthPoseStage(source.simulation), rules], observers=[viewer])
     viewer.attach(pipeline)
     pipeline.run()
     data = json.loads(server.latest_json())
@@ -101,9 +105,9 @@ def test_attached_stage_shows_sensor_status_and_rule_states(server):
 def run_fast_pipeline(server, seconds=1.5):
     """sim:// as fast as it can go, truth poses -> viewer, for `seconds` of wall time; (summary, stage)."""
     source = open_source("sim://fps-demo?speed=max")
-    viewer = ViewerStage(server)
+    viewer = ViewerFeed(server)
     viewer.publish(calibration={"text": "x" * 20000})  # large frames fill a stuck stream's buffers at once
-    pipeline = Pipeline(source, [TruthPoseStage(source.simulation), viewer])
+    pipeline = Pipeline(source, [TruthPoseStage(source.simulation)], observers=[viewer])
     viewer.attach(pipeline)
     return pipeline.run(duration_s=seconds).as_dict(), viewer
 
@@ -134,28 +138,26 @@ def test_a_stuck_browser_cannot_make_the_pipeline_wait(server):
 def test_frame_json_matches_the_pipeline_pose(server):
     source = open_source("sim://fps-demo?speed=max&duration_s=1")
     truth = TruthPoseStage(source.simulation)
-    viewer = ViewerStage(server)
-    Pipeline(source, [truth, viewer]).run()
+    viewer = ViewerFeed(server)
+    Pipeline(source, [truth], observers=[viewer]).run()
     data = json.loads(urllib.request.urlopen(server.url + "frame.json", timeout=5).read())
     pose = truth.pose_at(data["t_s"])
     assert data["id"] == viewer.last_frame_id
     np.testing.assert_allclose(data["joints"], pose.joint_m, atol=6e-6)
 
 
-def test_add_viewer_shows_real_features_and_rule_states(server):
+def test_feed_of_a_profile_run_shows_real_features_and_rule_states(server):
     """With the real features, rules and output stages (profile fps, dry-run output) after the pose."""
-    from bodypad.stages import build_stages
+    from bodypad.stages import build_run
 
     source = open_source("sim://fps-demo?speed=max")
-    stages = build_stages(source, "fps", "record", truth_skeleton=True)
-    viewer = add_viewer(stages, server)
-    names = [s.name for s in stages]
-    assert names.index("viewer") == names.index("skeleton") + 1
-    assert names.index("viewer-features") == names.index("features") + 1
-    pipeline = Pipeline(source, stages)
+    run = build_run(source, "fps", "record", truth_skeleton=True)
+    viewer = ViewerFeed(server, run=run)
+    pipeline = Pipeline(source, run.stages(), observers=[viewer])
     viewer.attach(pipeline)
     pipeline.run(duration_s=1.5)
     data = json.loads(server.latest_json())
     assert data["rules"]["profile"] and data["rules"]["rules"]
     assert {"name", "armed", "firing", "held"} <= set(data["rules"]["rules"][0])
     assert data["features"] and all({"value", "fresh", "unit"} <= set(f) for f in data["features"].values())
+    assert [s.name for s in pipeline.stages] == ["truth", "features", "rules", "output"]

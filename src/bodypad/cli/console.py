@@ -14,8 +14,10 @@
   HELLO, a sensor of the body configuration that never sent anything. Each is shown once as a line
   (plain mode) or kept in the panel while it holds.
 
-Key commands run on the pipeline thread, in `ConsoleStage` (right after the rules stage, so the
-releases a pause causes reach the output stage in the same tick).
+The console observes the run (`bodypad.pipeline.values.Observer`): after each tick, on the pipeline
+thread, it turns the keys pressed since into the pipeline's requests (``recenter``, ``toggle_pause``),
+the same route a profile's recenter action and a desktop hotkey take; the stages act on them at the
+next tick (the rules stage then releases what the pause stops).
 """
 
 from __future__ import annotations
@@ -27,11 +29,16 @@ import sys
 import threading
 import time
 from collections.abc import Iterator, Sequence
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from bodypad.cli.doctor import SensorChecks
 from bodypad.cli.status_format import status_line, status_panel
 from bodypad.cli.terminal_keys import KeyReader, is_terminal, terminal_size
+from bodypad.pipeline.values import RECENTER, TOGGLE_PAUSE, Request, TickValues
+
+if TYPE_CHECKING:
+    from bodypad.pipeline import Pipeline
+    from bodypad.stages import Run
 
 #: How long a note ("recentered", "paused") stays in the panel, seconds of wall time.
 NOTE_S = 6.0
@@ -181,45 +188,28 @@ def lines_above(region: TerminalRegion) -> Iterator[None]:
                 swap.finish()
 
 
-class ConsoleStage:
-    """Pipeline stage ``console``: applies the key commands on the pipeline thread; passes values on.
+class RunConsole:
+    """Status, keys and first-run checks for one run; see the module docstring.
 
-    Sits after ``rules`` (its input is the rules' event list; a pause's releases are added to it) or,
-    in a run without rules, last.
+    `run` is the run's stages by role (`bodypad.stages.Run`); `output` the output's name for the header
+    (default: what the ``output`` stage's status says); `expected` sensor id -> segment of the body
+    configuration (for the "never seen" check; empty: no check); `quiet` shows only problems; `keys`
+    None: read keys only when stdin is a terminal.
     """
 
     name = "console"
 
-    def __init__(self, console: RunConsole) -> None:
-        self.console = console
-
-    def process(self, value: Any) -> Any:
-        return self.console.apply_commands(value)
-
-    def close(self) -> None:
-        """Nothing held (the rules and output stages release inputs)."""
-
-
-class RunConsole:
-    """Status, keys and first-run checks for one run; see the module docstring.
-
-    `stages` are the run's stages (the console finds ``skeleton``, ``features`` and ``rules`` by name);
-    `output` the output's name for the header (default: what the ``output`` stage's status says);
-    `expected` sensor id -> segment of the body configuration (for the "never seen" check; empty: no
-    check); `quiet` shows only problems; `keys` None: read keys only when stdin is a terminal.
-    """
-
-    def __init__(self, stages: Sequence[Any], *, output: str | None = None, expected: dict[int, str] | None = None,
+    def __init__(self, run: Run, *, output: str | None = None, expected: dict[int, str] | None = None,
                  quiet: bool = False, stream: TextIO | None = None, keys: bool | None = None) -> None:
         self.stream = stream if stream is not None else sys.stderr
         self.output = output
         self.quiet = quiet
         self.live = not quiet and is_terminal(self.stream)
         self.region = TerminalRegion(self.stream) if self.live else None
-        self.by_name = {getattr(s, "name", None): s for s in stages}
+        self.run = run
         self.checks = SensorChecks(expected or {})
         self.keys = KeyReader(self._on_key, enabled=keys, on_resume=self.region.forget if self.region else None)
-        self.pipeline: Any = None
+        self.pipeline: Pipeline | None = None
         self._commands: list[str] = []
         self._lock = threading.Lock()
         self._notes: list[tuple[float, str]] = []
@@ -230,12 +220,6 @@ class RunConsole:
     def interval_s(self) -> float:
         """How often the pipeline should call `on_status` (s)."""
         return PANEL_INTERVAL_S if self.live else 1.0
-
-    def install(self, stages: list[Any]) -> None:
-        """Insert the `ConsoleStage` into `stages` (in place): after ``rules``, else last."""
-        names = [getattr(s, "name", None) for s in stages]
-        at = names.index("rules") + 1 if "rules" in names else len(stages)
-        stages.insert(at, ConsoleStage(self))
 
     # --- keys (reader thread) -----------------------------------------------------------------------
 
@@ -250,42 +234,36 @@ class RunConsole:
 
     # --- pipeline thread ----------------------------------------------------------------------------
 
-    def apply_commands(self, value: Any) -> Any:
-        """Run the queued key commands (`ConsoleStage.process`); returns `value`, plus any releases."""
+    def observe(self, tick: TickValues) -> None:
+        """After each tick (`bodypad.pipeline.values.Observer`): show waiting lines, run the queued keys."""
         if self.region is not None:
             self.region.flush_pending()  # events of the last tick, if they waited
         with self._lock:
             commands, self._commands = self._commands, []
         for key in commands:
-            value = self._command(key, value)
+            self._command(key)
         if commands:
             self._redraw()
-        return value
 
-    def _command(self, key: str, value: Any) -> Any:
-        rules = self.by_name.get("rules")
+    def _command(self, key: str) -> None:
+        run, pipeline = self.run, self.pipeline
+        if pipeline is None:
+            return
         if key == "r":
-            done = [name for name in ("skeleton", "features") if callable(getattr(self.by_name.get(name), "recenter",
-                                                                                 None))]
-            for name in done:
-                self.by_name[name].recenter()
-            self.note("recentered: the way you face now is forward, your posture now is neutral" if done
-                      else "nothing to recenter in this run (no skeleton)")
+            if run.skeleton is not None or run.features is not None:
+                pipeline.request(Request(RECENTER))
+                self.note("recentered: the way you face now is forward, your posture now is neutral")
+            else:
+                self.note("nothing to recenter in this run (no skeleton)")
         elif key == "p":
-            if rules is None:
+            if run.rules is None:
                 self.note("nothing to pause: this run has no profile")
-                return value
-            engine = rules.engine
-            t_s = getattr(rules, "t_s", None)
-            if engine.paused:
-                engine.resume(t_s)
+            elif run.rules.engine.paused:  # the rules stage applies the request at its next tick
+                pipeline.request(Request(TOGGLE_PAUSE))
                 self.note("rules resumed")
             else:
-                released = engine.pause(t_s)
-                if isinstance(value, list):
-                    value = value + released
+                pipeline.request(Request(TOGGLE_PAUSE))
                 self.note("rules paused: every held input released (p resumes)")
-        return value
 
     def note(self, text: str) -> None:
         """Show `text` for a few seconds (panel), or print it as one line (plain)."""
@@ -298,8 +276,8 @@ class RunConsole:
 
     def on_status(self, status: dict[str, Any]) -> None:
         """The pipeline's `on_status` hook: checks, then the panel or a plain line."""
-        rules = self.by_name.get("rules")
-        if rules is not None and callable(getattr(rules, "state", None)):
+        rules = self.run.rules
+        if rules is not None:
             status.setdefault("stages", {}).setdefault("rules", rules.state())
         problems = self.checks.update(status)
         new = [p for p in problems if p not in self._problems]
@@ -326,7 +304,7 @@ class RunConsole:
     # --- the run ------------------------------------------------------------------------------------
 
     @contextlib.contextmanager
-    def running(self, pipeline: Any) -> Iterator[RunConsole]:
+    def running(self, pipeline: Pipeline) -> Iterator[RunConsole]:
         """Keys, panel and redirected output for the duration of `pipeline.run()`; all undone on exit."""
         self.pipeline = pipeline
         with contextlib.ExitStack() as stack:

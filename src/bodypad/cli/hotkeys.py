@@ -3,8 +3,9 @@
 The player's keyboard focus is on the game, not on bodypad's terminal, so hotkeys are read with a
 global keyboard listener (pynput's `keyboard.Listener`: the X RECORD extension on X11, a low-level
 hook on Windows, an event tap on macOS). Each key press is looked up in the rules stage's current
-profile (so a reloaded profile's hotkeys apply at once) and handed over with
-`RulesStage.queue_hotkey`; the action runs on the pipeline thread at the start of the next tick.
+profile (so a reloaded profile's hotkeys apply at once) and handed to the pipeline as a ``hotkey``
+request (`bodypad.pipeline.Pipeline.request`); the rules stage runs the action on the pipeline thread
+at the start of its next tick.
 The profile validator refuses a hotkey that the profile itself sends, so bodypad's own key presses
 never trigger one.
 
@@ -16,8 +17,11 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable
 from typing import Any
 
+from bodypad.pipeline.values import HOTKEY, Request
+from bodypad.rules.stage import RulesStage
 from bodypad.rules.targets import TargetError, keyboard_key
 
 __all__ = ["DesktopHotkeys", "key_name"]
@@ -45,10 +49,15 @@ def unavailable_reason() -> str | None:
 
 
 class DesktopHotkeys:
-    """Forwards presses of the rules stage's profile hotkeys to `rules.queue_hotkey` (see the module doc)."""
+    """Forwards presses of the rules stage's profile hotkeys to the pipeline as ``hotkey`` requests.
 
-    def __init__(self, rules: Any) -> None:
+    `request` is `bodypad.pipeline.Pipeline.request` (thread-safe); the rules stage runs the hotkey's
+    action at the start of its next tick, on the pipeline thread.
+    """
+
+    def __init__(self, rules: RulesStage, request: Callable[[Request], None]) -> None:
         self.rules = rules
+        self._request = request
         self._listener: Any = None
 
     def _on_press(self, key: Any) -> None:
@@ -60,7 +69,7 @@ class DesktopHotkeys:
         except TargetError:
             return
         if canonical in self.rules.engine.profile.hotkeys:
-            self.rules.queue_hotkey(canonical)
+            self._request(Request(HOTKEY, canonical))
 
     def start(self) -> str | None:
         """Start listening; returns None, or a one-line reason why the hotkeys cannot be heard here."""

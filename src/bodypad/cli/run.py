@@ -114,47 +114,41 @@ def _run_pipeline(args: argparse.Namespace, recorder_path: Path | None, overwrit
                     "command": sys.argv[1:]}
         recorder = SessionWriter(recorder_path, metadata, overwrite=overwrite)
 
-    stages: list[Any] = []
+    from bodypad.stages import Run, build_run
+
+    run = Run()
     profile = getattr(args, "profile", None) if args.command in ("run", "demo") else None
     if profile is not None:
-        from bodypad.stages import build_stages
-
-        stages = build_stages(source, profile, getattr(args, "output", None), fusion=args.fusion,
-                              truth_skeleton=getattr(args, "truth_skeleton", False),
-                              body=getattr(args, "body", None), calibration=getattr(args, "calibration", None),
-                              correction=getattr(args, "correction", None),
-                              on_report=lambda line: print(f"bodypad: {line}", file=sys.stderr, flush=True))
+        run = build_run(source, profile, getattr(args, "output", None), fusion=args.fusion,
+                        truth_skeleton=getattr(args, "truth_skeleton", False),
+                        body=getattr(args, "body", None), calibration=getattr(args, "calibration", None),
+                        correction=getattr(args, "correction", None),
+                        on_report=lambda line: print(f"bodypad: {line}", file=sys.stderr, flush=True))
     elif args.command == "run" and args.output is not None:
         raise UsageError("--output needs --profile: the profile's rules make the events the output sends")
     elif getattr(args, "fusion", None):
-        from bodypad.stages import pose_stages
-
         with_skeleton = getattr(args, "viewer", False) or getattr(args, "body", None) is not None \
             or getattr(args, "correction", None) is not None
-        stages = pose_stages(args.fusion, getattr(args, "body", None), getattr(args, "calibration", None),
-                             with_skeleton=with_skeleton or getattr(args, "calibration", None) is not None,
-                             correction=getattr(args, "correction", None))
-    server = viewer = None
+        run = build_run(fusion=args.fusion, body=getattr(args, "body", None),
+                        calibration=getattr(args, "calibration", None),
+                        with_skeleton=with_skeleton or getattr(args, "calibration", None) is not None,
+                        correction=getattr(args, "correction", None))
+    expected = run.skeleton.body.segment_by_sensor if run.skeleton is not None else None
+    console = RunConsole(run, expected=expected, quiet=args.quiet)  # status panel or lines, keys r/p/q
+    pipeline = Pipeline(source, run.stages(), recorder=recorder, on_status=console.on_status,
+                        status_interval_s=console.interval_s, split_front=True)
     if getattr(args, "viewer", False):
-        from bodypad.viewer import ViewerServer, add_viewer
+        from bodypad.viewer import ViewerFeed, ViewerServer
 
         server = ViewerServer(port=args.port).start()
-        viewer = add_viewer(stages, server)
-    skeleton = next((s for s in stages if getattr(s, "name", None) == "skeleton"), None)
-    expected = getattr(getattr(skeleton, "body", None), "segment_by_sensor", None)
-    console = RunConsole(stages, expected=expected, quiet=args.quiet)  # status panel or lines, keys r/p/q
-    console.install(stages)
-    pipeline = Pipeline(source, stages, recorder=recorder, on_status=console.on_status,
-                        status_interval_s=console.interval_s, split_front=True)
-    if server is not None and viewer is not None:
-        viewer.attach(pipeline)
         pipeline.add_shutdown_hook(server.close)
+        pipeline.add_observer(ViewerFeed(server, run=run).attach(pipeline))
         print(f"bodypad: viewer on {server.url}", file=sys.stderr, flush=True)
-    rules = next((s for s in stages if getattr(s, "name", None) == "rules"), None)
-    if rules is not None and getattr(args, "command", None) == "run":
+    pipeline.add_observer(console)
+    if run.rules is not None and getattr(args, "command", None) == "run":
         from bodypad.cli.hotkeys import DesktopHotkeys
 
-        hotkeys = DesktopHotkeys(rules)
+        hotkeys = DesktopHotkeys(run.rules, pipeline.request)
         problem = hotkeys.start()
         if problem is not None:
             print(f"bodypad: {problem}", file=sys.stderr, flush=True)

@@ -35,8 +35,8 @@ and left ``l = (-sin h, cos h, 0)``.
 
 Relative features (lean, twist, head angles) are measured from `NeutralPosture` in the state:
 zero by default (the calibrated N-pose is the neutral); `recenter(state)` makes the angles of the
-last tick the new neutral. (A profile's ``recenter`` action is applied by the rule engine on top,
-as offsets on the frame values.)
+last tick the new neutral. This is the one neutral: a profile's ``recenter`` action and the run's
+``r`` key both end here (`bodypad.stages.features.FeaturesStage.handle_request`).
 
 Freshness: a feature is fresh when every segment it reads was driven by a live, calibrated sensor
 this tick (`Pose.segment_fresh`; the clavicles count as the chest, rigid with it), and, for gait

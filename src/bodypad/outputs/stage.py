@@ -36,7 +36,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any, Literal
 
-from bodypad.events import EVENT_TYPES, InputEvent, Neutral, event_targets
+from bodypad.events import InputEvent, Neutral, event_targets
 from bodypad.outputs._base import HeldState, OutputBackend
 from bodypad.outputs.errors import UnknownTargetError
 from bodypad.outputs.targets import TargetKind, check_target
@@ -223,16 +223,11 @@ class OutputStage:
                 raise UnknownTargetError(f"{exc} (the profile sends it to {where}: choose an output that has it, "
                                          "or name one in the rule's 'output')") from None
 
-    def process(self, value: Any) -> Sequence[InputEvent]:
-        """Apply one tick's events (a sequence, or one event), each to its backend, and sync; returns them."""
-        events: Sequence[InputEvent]
-        if isinstance(value, (list, tuple)):  # the usual case first: no event type is a list or a tuple
-            events = value
-        elif isinstance(value, EVENT_TYPES):
-            events = (value,)  # type: ignore[assignment]
-        else:
+    def process(self, events: Sequence[InputEvent]) -> Sequence[InputEvent]:
+        """Apply one tick's events, each to its backend, and sync; returns them."""
+        if not isinstance(events, (list, tuple)):  # a chain assembled wrong: say so at its first tick
             raise TypeError(f"{self.name}: expected a list of input events from the previous stage, "
-                            f"got {type(value).__name__}")
+                            f"got {type(events).__name__}")
         with self._lock:
             if self._closed:
                 raise RuntimeError(f"{self.name}: stage is closed")

@@ -1,25 +1,21 @@
-"""The pipeline: transport -> framer -> sensor table -> stages, with timing and a clean shutdown.
+"""The pipeline: a front (source, framer, sensor table, first stage) and a back (the later stages,
+requests between them, observers, latency), with one shutdown path.
 
 It is the only module that knows every stage (DESIGN.md, "The pipeline"). Each stage takes plain
-values and returns plain values: the first stage receives a `Tick` (the packets completed by one
-read, at source time `t_s`), each later stage receives what the previous one returned; a stage
-returning None ends that tick. Every stage's wall-clock cost is accounted per tick. A tick is one
-chunk; from a live (realtime) source, everything one read returned: when the stages fall behind,
-the backlog becomes one tick instead of a growing delay. Chunks more than `max_backlog_s` older
-than the newest one in such a backlog are stale: they are still recorded and decoded (counters,
-sequence numbers and the sensor table see every frame) but their packets are dropped instead of
-handed to the stages, so even a long stall costs the stages at most that much catching up. From a
-source that is not paced (a replay at full speed) with a ``tick_s``, the chunks of each ``tick_s``
-of source time are one tick, and the ticks one read completes are decoded at once and fused in one
-call when the first stage can (``process_block``, the fusion stage, given a `TickBlock`). With
-``split_front`` and a second CPU, such a run's front (source, framer, sensor table, first stage) runs
-in a second process that sends its ticks here (`bodypad.pipeline.split`).
+values and returns plain values (`bodypad.pipeline.values`): the first stage receives a `Tick` (the
+packets completed by one read, at source time `t_s`; `bodypad.pipeline.front` says how reads become
+ticks), each later stage receives what the previous one returned; a stage returning None ends that
+tick. Every stage's wall-clock cost is accounted per tick. With ``split_front`` and a source that allows
+it (a replay at full speed on a machine with a second CPU) the front runs in a second process
+(`bodypad.pipeline.split`) and the back receives the same ticks from it.
 
-Requests between stages: the one way a later stage reaches an earlier one. A stage with
-``take_requests() -> tuple[str, ...]`` is asked after every tick for requests it made (the rules
-stage: ``"recenter"`` when a profile's recenter action ran); each goes to every stage with
-``handle_request(name)`` (the skeleton stage turns the body to face +x), which acts on it at its next
-tick. Stages still know nothing of each other; only the pipeline carries the request.
+Control takes one route. A request (`bodypad.pipeline.values.Request`) comes from a stage that makes
+them (``take_requests``: the rules stage after a profile's recenter action) or from outside the chain
+through `Pipeline.request` (the console's keys, desktop hotkeys; any thread). After each tick the
+pipeline hands every pending request to every stage with ``handle_request`` (the skeleton stage turns
+the body to face +x, the features stage takes the posture as neutral, the rules stage pauses), which
+acts on it at its next tick. Stages know nothing of each other; only the pipeline carries requests.
+Observers (the viewer, the console) see each tick's values after the stages ran; they are not stages.
 
 Shutdown is one path for every way a run ends (duration reached, end of stream, `stop()` from a
 signal handler, Ctrl-C, an exception in any stage): stages are closed in reverse order (this is
@@ -31,22 +27,28 @@ from __future__ import annotations
 
 import logging
 import math
-import os
-import sys
+import queue
 import threading
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, cast
 
-import numpy as np
-
-from bodypad.errors import EndOfStream
+from bodypad.pipeline.front import MAX_BACKLOG_S, Front
 from bodypad.pipeline.sensors import SensorTable
-from bodypad.pipeline.values import Stage, Tick, TickBlock
-from bodypad.protocol import Framer, Packet
-from bodypad.protocol.chunk import Chunk
+from bodypad.pipeline.values import (
+    AnyStage,
+    FrontTick,
+    Observer,
+    Recorder,
+    Request,
+    Requester,
+    RequestHandler,
+    Stage,
+    TickValues,
+)
+from bodypad.protocol import Framer
 from bodypad.transports.base import Transport
 
 log = logging.getLogger(__name__)
@@ -54,20 +56,9 @@ log = logging.getLogger(__name__)
 #: Longest a single read() blocks, so stop requests and idle work are handled promptly.
 READ_TIMEOUT_S = 0.02
 LATENCY_WINDOW = 4096
-#: Oldest data (seconds behind the newest chunk of a backlog) still handed to the stages.
-MAX_BACKLOG_S = 1.0
 
-
-class Recorder(Protocol):
-    """What the pipeline needs of a session writer (`bodypad.files.session.SessionWriter`)."""
-
-    def write_chunk(self, chunk: Chunk) -> None: ...
-
-    def write_event(self, t_s: float, event: dict[str, Any]) -> None: ...
-
-    def flush_if_due(self) -> None: ...
-
-    def close(self) -> None: ...
+__all__ = ["LATENCY_WINDOW", "MAX_BACKLOG_S", "READ_TIMEOUT_S", "Back", "LatencyStats", "Pipeline", "Recorder",
+           "RunSummary"]
 
 
 class LatencyStats:
@@ -111,19 +102,110 @@ class RunSummary:
                 **self.status}
 
 
+class Back:
+    """The later stages on each `FrontTick`, in order, then the requests and the observers; per-stage latency.
+
+    `stages` are all of the run's stages (the first one ran in the front); `latency` gets one
+    `LatencyStats` per stage and observer name, plus ``decode`` and ``tick``.
+    """
+
+    def __init__(self, stages: Sequence[AnyStage], observers: Sequence[Observer] = (),
+                 latency_window: int = LATENCY_WINDOW) -> None:
+        self.stages = list(stages)
+        self.observers = list(observers)
+        self.latency = {name: LatencyStats(latency_window)
+                        for name in ("decode", *(s.name for s in self.stages), *(o.name for o in self.observers),
+                                     "tick")}
+        self.requesters = [s for s in self.stages if isinstance(s, Requester)]
+        self.handlers = [s for s in self.stages if isinstance(s, RequestHandler)]
+        self.requests: queue.SimpleQueue[Request] = queue.SimpleQueue()
+        self._latency_window = latency_window
+        self.ticks = 0
+        self.chunks = 0
+
+    def add_observer(self, observer: Observer) -> None:
+        """Show `observer` every tick's values from now on; its latency is accounted before ``tick``."""
+        self.observers.append(observer)
+        tick = self.latency.pop("tick")
+        self.latency[observer.name] = LatencyStats(self._latency_window)
+        self.latency["tick"] = tick
+
+    def deliver(self, tick: FrontTick) -> None:
+        """One tick after the first stage: the later stages run on its value, then the observers see what
+        every stage returned; the requests made are routed and the tick is accounted."""
+        start = before = time.perf_counter()
+        self.latency["decode"].add(tick.decode_s)
+        seen: dict[str, object] | None = {} if self.observers else None
+        if tick.first_ran:
+            first = self.stages[0]
+            self.latency[first.name].add(tick.first_s)
+            if tick.value is not None:
+                before = self._run_stages(first.name, tick.value, before, seen)
+        if seen is not None:
+            values = TickValues(seen)
+            for observer in self.observers:
+                observer.observe(values)
+                after = time.perf_counter()
+                self.latency[observer.name].add(after - before)
+                before = after
+        self.route_requests()
+        self.latency["tick"].add(tick.decode_s + tick.first_s + time.perf_counter() - start)
+        self.ticks += 1
+        self.chunks += tick.chunks
+
+    def _run_stages(self, first: str, value: object, before: float, seen: dict[str, object] | None) -> float:
+        """The stages after the first on `value` (timing each from `before`; each value kept in `seen`),
+        then the requests they made; returns the time the last one ended."""
+        if seen is not None:
+            seen[first] = value
+        for stage in self.stages[1:]:
+            value = cast("Stage[object, object]", stage).process(value)
+            after = time.perf_counter()
+            self.latency[stage.name].add(after - before)
+            before = after
+            if value is None:
+                break
+            if seen is not None:
+                seen[stage.name] = value
+        for requester in self.requesters:
+            for request in requester.take_requests():
+                self.requests.put(request)
+        return before
+
+    def route_requests(self) -> None:
+        """Hand every pending request to every stage that handles requests."""
+        pending = self.requests
+        while not pending.empty():  # this thread is the only reader: not empty means get_nowait has one
+            request = pending.get_nowait()
+            for handler in self.handlers:
+                handler.handle_request(request)
+
+    def status(self) -> dict[str, Any]:
+        """The later stages' and the observers' ``status()``, by name."""
+        status: dict[str, Any] = {}
+        parts: list[AnyStage | Observer] = [*self.stages[1:], *self.observers]
+        for part in parts:
+            report = getattr(part, "status", None)
+            if callable(report):
+                status[part.name] = report()
+        return status
+
+
 class Pipeline:
     """Pulls chunks from `source`, decodes them and runs `stages` until stopped.
 
-    `on_status(status_dict)` is called about every `status_interval_s` seconds of wall time.
-    `shutdown_hooks` run last-registered first, on every kind of exit. `latency_window` how many of
-    the latest durations each `LatencyStats` keeps; `max_backlog_s` see the module docstring.
+    `observers` see every tick's values (`bodypad.pipeline.values.Observer`). `on_status(status_dict)`
+    is called about every `status_interval_s` seconds of wall time. `shutdown_hooks` run
+    last-registered first, on every kind of exit. `latency_window` how many of the latest durations
+    each `LatencyStats` keeps; `max_backlog_s` see `bodypad.pipeline.front`.
     """
 
     def __init__(
         self,
         source: Transport,
-        stages: Sequence[Stage] = (),
+        stages: Sequence[AnyStage] = (),
         *,
+        observers: Sequence[Observer] = (),
         recorder: Recorder | None = None,
         stale_after_s: float = 0.25,
         status_interval_s: float = 1.0,
@@ -135,35 +217,61 @@ class Pipeline:
         self.source = source
         self.stages = list(stages)
         self.recorder = recorder
-        self.framer = Framer()
-        self.sensors = SensorTable(getattr(source, "sensor_names", None), stale_after_s)
+        first = cast("Stage[Any, object]", self.stages[0]) if self.stages else None
+        self.front = Front(source, first, recorder=recorder, stale_after_s=stale_after_s,
+                           max_backlog_s=max_backlog_s)
+        self.back = Back(self.stages, observers, latency_window)
         self.status_interval_s = status_interval_s
         self.on_status = on_status
-        self.max_backlog_s = max_backlog_s
-        self.latency = {name: LatencyStats(latency_window)
-                        for name in ("decode", *(s.name for s in self.stages), "tick")}
+        self.latency = self.back.latency
         self._stop = threading.Event()
         self._stop_reason = "stopped"
         self._hooks: list[Callable[[], None]] = []
-        self._was_connected = True
-        self.ticks = 0
-        self.chunks = 0
-        #: Stale backlog chunks (and their packets) decoded but not handed to the stages.
-        self.dropped_chunks = 0
-        self.dropped_packets = 0
-        self._folded: list[Chunk] = []
         #: Run the front in a second process when the source allows it (`bodypad.pipeline.split`).
         self.split_front = split_front
-        self._front: Any = None  # the running `bodypad.pipeline.split.FrontProcess`, if any
-        self._front_state: dict[str, Any] | None = None  # its latest `front_status()`
-        self._outbox: list[tuple[Any, int, float, float, bool]] | None = None  # in the front process: ticks to send
-        self._requesters: list[Any] = [s for s in self.stages if callable(getattr(s, "take_requests", None))]
-        self._request_handlers: list[Any] = [s for s in self.stages if callable(getattr(s, "handle_request", None))]
+        self._split: Any = None  # the running `bodypad.pipeline.split.SplitFront`, if any
+
+    # -- what the front and the back hold, under the names the rest of bodypad reads -----------------------
+    @property
+    def framer(self) -> Framer:
+        return self.front.framer
+
+    @property
+    def sensors(self) -> SensorTable:
+        return self.front.sensors
+
+    @property
+    def ticks(self) -> int:
+        return self.back.ticks
+
+    @property
+    def chunks(self) -> int:
+        return self.back.chunks
+
+    @property
+    def dropped_chunks(self) -> int:
+        return self.front.dropped_chunks
+
+    @property
+    def dropped_packets(self) -> int:
+        return self.front.dropped_packets
+
+    @property
+    def observers(self) -> list[Observer]:
+        return self.back.observers
 
     @property
     def front_process(self) -> Any:
-        """The `bodypad.pipeline.split.FrontProcess` of the last run, or None when it ran in one process."""
-        return self._front
+        """The `bodypad.pipeline.split.SplitFront` of the last run, or None when it ran in one process."""
+        return self._split
+
+    def add_observer(self, observer: Observer) -> None:
+        """Show `observer` every tick's values from now on (before `run`)."""
+        self.back.add_observer(observer)
+
+    def request(self, request: Request) -> None:
+        """Ask the stages that handle requests to act on `request` after the current tick. Thread-safe."""
+        self.back.requests.put(request)
 
     def stop(self, reason: str = "stopped") -> None:
         """Ask the loop to end after the current tick. Safe from signal handlers and other threads."""
@@ -179,251 +287,53 @@ class Pipeline:
         wall_start = time.monotonic()
         deadline = wall_start + duration_s if duration_s is not None else math.inf
         reason = "stopped"
-        self._front = self._front_state = None
+        self._split = None
         try:
-            self.source.open()
-            # Some sources learn their sensor names only when opened (a replay reads its header).
-            self.sensors.names.update(getattr(self.source, "sensor_names", None) or {})
-            log.debug("source open: %s (realtime=%s)", self.source.describe(), self.source.realtime)
-            if self.split_front and self._can_split():
-                from bodypad.pipeline.split import FrontProcess
+            self.front.open()
+            front: Any = self.front
+            if self.split_front:
+                from bodypad.pipeline.split import SplitFront, can_split
 
-                try:
-                    self._front = FrontProcess(self)
-                except OSError as exc:  # no process to be had (a process limit, no memory): one will do
-                    log.warning("running the replay in one process: cannot start a second one (%s)", exc)
-            if self._front is not None:
-                reason = self._run_split(wall_start, deadline)
-            else:
-                reason = self._run_inline(wall_start, deadline)
+                if can_split(self.front, self.stages, self.recorder):
+                    try:
+                        front = self._split = SplitFront(self.front)
+                    except OSError as exc:  # no process to be had (a process limit, no memory): one will do
+                        log.warning("running the replay in one process: cannot start a second one (%s)", exc)
+            reason = self._loop(front, wall_start, deadline)
         except KeyboardInterrupt:
             reason = "interrupted"
         finally:
             log.debug("shutting down (%s)", reason)
             self._shutdown()
-        front = self._front_state if self._front is not None else None
-        source_s = front["now_s"] if front is not None else self.source.now_s()
-        return RunSummary(reason, time.monotonic() - wall_start, source_s, self.status())
+        return RunSummary(reason, time.monotonic() - wall_start, self._front_status()["now_s"], self.status())
 
-    def _run_inline(self, wall_start: float, deadline: float) -> str:
-        """The loop in this process: read, decode, run every stage."""
+    def _loop(self, front: Any, wall_start: float, deadline: float) -> str:
+        """Read ticks from `front` (this process's `Front` or a `SplitFront`) and deliver them to the back."""
+        back = self.back
         next_status = wall_start + self.status_interval_s
-        fold_s = float(getattr(self.source, "tick_s", 0.0) or 0.0)
         while not self._stop.is_set():
             now = time.monotonic()
             if now >= deadline:
                 return "duration"
-            try:
-                chunks = self.source.read(min(READ_TIMEOUT_S, max(deadline - now, 0.0)))
-            except EndOfStream:
-                if self._folded:
-                    self._handle_chunks(self._folded)
-                    self._folded = []
+            delivered = False
+            for tick in front.read(min(READ_TIMEOUT_S, max(deadline - now, 0.0))):
+                back.deliver(tick)
+                delivered = True
+            if not delivered:  # requests made from outside still reach the stages while nothing arrives
+                back.route_requests()
+            if front.ended:
                 return "end of stream"
-            if chunks:
-                if self.source.realtime:
-                    # A live source's backlog (the stages fell behind) is one tick: every sample
-                    # still reaches fusion, the later stages run once on the newest state.
-                    self._handle_chunks(chunks)
-                elif fold_s > 0.0:
-                    self._fold(chunks, fold_s)
-                else:
-                    for chunk in chunks:
-                        self._handle_chunks((chunk,))
-            elif self.recorder is not None:
-                self.recorder.flush_if_due()
-            self._watch_connection()
+            front.watch_connection()
             if self.on_status is not None and time.monotonic() >= next_status:
                 next_status += self.status_interval_s
                 self.on_status(self.status())
         return self._stop_reason
-
-    # -- the front in a second process ------------------------------------------------------------------
-    def _can_split(self) -> bool:
-        """Whether the front may run in a second process: a source that is not paced, folded into ticks,
-        a first stage that takes blocks, later stages to run here, no recorder, fork and a second CPU."""
-        if self.source.realtime or not float(getattr(self.source, "tick_s", 0.0) or 0.0) > 0.0:
-            return False
-        if len(self.stages) < 2 or not callable(getattr(self.stages[0], "process_block", None)):
-            return False
-        if callable(getattr(self.stages[0], "handle_request", None)) or self.recorder is not None:
-            return False
-        cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-        return sys.platform.startswith("linux") and hasattr(os, "fork") and cpus >= 2
-
-    def _run_split(self, wall_start: float, deadline: float) -> str:
-        """The loop while the front process reads, decodes and runs the first stage: the later stages
-        on the ticks it sends, in order."""
-        front = self._front
-        unpack = getattr(self.stages[0], "unpack_values", None)
-        next_status = wall_start + self.status_interval_s
-        while not self._stop.is_set():
-            now = time.monotonic()
-            if now >= deadline:
-                return "duration"
-            message = front.receive(min(READ_TIMEOUT_S, max(deadline - now, 0.0)))
-            if message is not None:
-                self._front_state = message.status
-                values = unpack(message.values) if unpack is not None else message.values
-                for value, meta in zip(values, message.ticks, strict=True):
-                    self._deliver(value, *meta)
-                if message.final is not None:
-                    self.sensors, self.framer.stats = message.final
-                    return "end of stream"
-            if self.on_status is not None and time.monotonic() >= next_status:
-                next_status += self.status_interval_s
-                self.on_status(self.status())
-        return self._stop_reason
-
-    def run_front(self, send: Callable[[list[Any], dict[str, Any], Any], None]) -> None:
-        """The front process's loop (`bodypad.pipeline.split`; the source is open): read, fold, decode and
-        run the first stage; after each read, ``send(ticks, front_status, final)`` the ticks it completed
-        as ``(value, chunks, decode_s, first_s, first_ran)``; at the end of the stream ``final`` is
-        ``(sensor table, framer stats)``, else None."""
-        self._outbox = []
-        fold_s = float(self.source.tick_s)
-        while True:
-            try:
-                chunks = self.source.read(READ_TIMEOUT_S)
-            except EndOfStream:
-                if self._folded:
-                    self._handle_chunks(self._folded)
-                    self._folded = []
-                send(self._outbox, self._front_status(), (self.sensors, self.framer.stats))
-                return
-            if chunks:
-                self._fold(chunks, fold_s)
-            if self._outbox:
-                send(self._outbox, self._front_status(), None)
-                self._outbox = []
-
-    def _fold(self, chunks: Sequence[Chunk], tick_s: float) -> None:
-        """A source that is not paced (``tick_s`` > 0): one tick per `tick_s` of source time. A tick is
-        run when the first chunk beyond its span arrives (or the stream ends); the ticks completed by
-        one read are run together (`_handle_groups`)."""
-        held = self._folded
-        groups: list[list[Chunk]] = []
-        span_s = tick_s * (1.0 - 1e-9)  # 4 chunks 5 ms apart are one 20 ms tick despite rounding
-        for chunk in chunks:
-            if held and chunk.t_s - held[0].t_s >= span_s:
-                groups.append(held)
-                held = self._folded = []
-            held.append(chunk)
-        if groups:
-            self._handle_groups(groups)
-
-    def _handle_groups(self, groups: list[list[Chunk]]) -> None:
-        """Run consecutive ticks (each a list of chunks). When the first stage has ``process_block`` (the
-        fusion stage), their bytes are decoded in one `Framer.feed_columns` call, that stage takes them
-        as one `TickBlock` and the later stages run tick by tick; each tick is accounted its share of the
-        decoding and of that call."""
-        first = self.stages[0] if self.stages else None
-        block_stage = getattr(first, "process_block", None)
-        if block_stage is None or len(groups) == 1:
-            for group in groups:
-                self._handle_chunks(group)
-            return
-        started = time.perf_counter()
-        block = self._decode_block(groups)
-        decoded = time.perf_counter()
-        values = block_stage(block)
-        done = time.perf_counter()
-        n = len(groups)
-        decode_s, first_s = (decoded - started) / n, (done - decoded) / n
-        has_packets = np.zeros(n, dtype=bool)
-        has_packets[block.sample_tick] = True
-        has_packets[list(block.other_tick)] = True
-        for group, value, ran in zip(groups, values, has_packets.tolist(), strict=True):
-            self._deliver(value if ran else None, len(group), decode_s, first_s, ran)
-
-    def _decode_block(self, groups: list[list[Chunk]]) -> TickBlock:
-        """Record the groups' chunks and decode their bytes at once; a sample's arrival time is its chunk's."""
-        chunks = [chunk for group in groups for chunk in group]
-        if self.recorder is not None:
-            for chunk in chunks:
-                self.recorder.write_chunk(chunk)
-        decoded = self.framer.feed_columns(b"".join(chunk.data for chunk in chunks))
-        # chunk k holds the bytes up to bounds[k]; a frame belongs to the chunk holding its delimiter
-        bounds = np.cumsum([len(chunk.data) for chunk in chunks])
-        chunk_t = np.array([chunk.t_s for chunk in chunks])
-        chunk_tick = np.repeat(np.arange(len(groups)), [len(group) for group in groups])
-        sample_chunk = np.searchsorted(bounds, decoded.samples.end, side="right")
-        other_chunk = np.searchsorted(bounds, [end for _, end, _ in decoded.others], side="right")
-        self.sensors.observe_decoded(decoded, chunk_t[sample_chunk], chunk_t[other_chunk].tolist())
-        return TickBlock(tuple(group[-1].t_s for group in groups), decoded, chunk_tick[sample_chunk],
-                         tuple(chunk_tick[other_chunk].tolist()), self.sensors)
-
-    def _decode(self, chunks: Sequence[Chunk]) -> list[Packet]:
-        """Record and decode `chunks`; the packets for the stages (a live backlog's stale chunks left out)."""
-        packets: list[Packet] = []
-        stale_before_s = chunks[-1].t_s - self.max_backlog_s
-        for chunk in chunks:
-            if self.recorder is not None:
-                self.recorder.write_chunk(chunk)
-            decoded_now = self.framer.feed(chunk.data)
-            for packet in decoded_now:
-                self.sensors.observe(packet, chunk.t_s)
-            if chunk.t_s < stale_before_s:
-                self.dropped_chunks += 1
-                self.dropped_packets += len(decoded_now)
-            else:
-                packets += decoded_now
-        return packets
-
-    def _handle_chunks(self, chunks: Sequence[Chunk]) -> None:
-        """Record and decode `chunks`, then run the stages once on all their packets (one tick)."""
-        started = time.perf_counter()
-        packets = self._decode(chunks)
-        decoded = time.perf_counter()
-        value, ran = None, bool(packets and self.stages)
-        if ran:
-            value = self.stages[0].process(Tick(chunks[-1].t_s, tuple(packets), self.sensors))
-        self._deliver(value, len(chunks), decoded - started, time.perf_counter() - decoded, ran)
-
-    def _deliver(self, value: Any, chunks: int, decode_s: float, first_s: float, first_ran: bool) -> None:
-        """One tick after the first stage (`first_ran`: it ran, taking `first_s`, and returned `value`): the
-        later stages run on `value`, the tick is accounted. In the front process it is kept for sending."""
-        if self._outbox is not None:
-            self._outbox.append((value, chunks, decode_s, first_s, first_ran))
-            return
-        before = time.perf_counter()
-        self.latency["decode"].add(decode_s)
-        if first_ran:
-            self.latency[self.stages[0].name].add(first_s)
-            if value is not None:
-                self._run_stages(value, 1, before)
-        self.latency["tick"].add(decode_s + first_s + time.perf_counter() - before)
-        self.ticks += 1
-        self.chunks += chunks
-
-    def _run_stages(self, value: Any, first: int, before: float) -> None:
-        """Stages from index `first` on `value` (timing each from `before`), then the requests between them."""
-        for stage in self.stages[first:]:
-            value = stage.process(value)
-            after = time.perf_counter()
-            self.latency[stage.name].add(after - before)
-            before = after
-            if value is None:
-                break
-        for requester in self._requesters:
-            for request in requester.take_requests():
-                for handler in self._request_handlers:
-                    handler.handle_request(request)
-
-    def _watch_connection(self) -> None:
-        connected = bool(self.source.status().get("connected", True))
-        if connected != self._was_connected:
-            self._was_connected = connected
-            event = "reconnected" if connected else "disconnected"
-            log.warning("source %s %s", self.source.describe(), event)
-            if self.recorder is not None:
-                self.recorder.write_event(self.source.now_s(), {"event": event})
 
     def _shutdown(self) -> None:
         closers: list[tuple[str, Callable[[], None]]] = [(f"stage {s.name}", s.close) for s in reversed(self.stages)]
         closers += [("shutdown hook", hook) for hook in reversed(self._hooks)]
-        if self._front is not None:
-            closers.append(("front process", self._front.close))
+        if self._split is not None:
+            closers.append(("front process", self._split.close))
         if self.recorder is not None:
             closers.append(("recorder", self.recorder.close))
         closers.append(("source", self.source.close))
@@ -433,31 +343,14 @@ class Pipeline:
             except Exception:  # one broken closer must not keep inputs held or files open
                 log.exception("error while closing %s", what)
 
+    def _front_status(self) -> dict[str, Any]:
+        return self._split.status() if self._split is not None else self.front.status()
+
     def front_status(self) -> dict[str, Any]:
         """What the front reports: the source (``source``, ``transport``, ``t_s``), the sensor table
         (``sensors``, ``stale``), the framer counters (``framer``) and the first stage's ``status()``
         (``stages``). With the front in a second process, as of its latest message."""
         return {k: v for k, v in self._front_status().items() if k != "now_s"}
-
-    def _front_status(self) -> dict[str, Any]:
-        state = self._front_state
-        if self._front is not None and state is not None:
-            # this process opened the source before the fork and closes it at shutdown, as without one
-            connected = self.source.status().get("connected", True)
-            return {**state, "transport": {**state["transport"], "connected": connected}}
-        now_s = self.source.now_s()
-        framer = self.framer.stats.as_dict()
-        first = self.stages[0] if self.stages else None
-        return {
-            "source": self.source.describe(),
-            "transport": self.source.status(),
-            "now_s": now_s,
-            "t_s": round(now_s, 3),
-            "sensors": self.sensors.summary(now_s, self.framer.stats.sequence),
-            "stale": self.sensors.stale(now_s),
-            "framer": {k: v for k, v in framer.items() if k != "sequence"},
-            "stages": {first.name: first.status()} if callable(getattr(first, "status", None)) else {},
-        }
 
     def status(self) -> dict[str, Any]:
         """A snapshot for status lines and the run summary (plain JSON-able values)."""
@@ -467,6 +360,5 @@ class Pipeline:
             "backlog": {"ticks": self.ticks, "chunks": self.chunks, "dropped_chunks": self.dropped_chunks,
                         "dropped_packets": self.dropped_packets},
             "latency": {name: stats.summary() for name, stats in self.latency.items()},
-            "stages": {**front["stages"],
-                       **{s.name: s.status() for s in self.stages[1:] if callable(getattr(s, "status", None))}},
+            "stages": {**front["stages"], **self.back.status()},
         }

@@ -8,16 +8,19 @@ that chains them.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple, Protocol
+from typing import Any, NamedTuple, Never, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
 from bodypad.core.feature_catalog import FeatureFrame
 from bodypad.pipeline.sensors import SensorTable
 from bodypad.protocol import Decoded, Packet
+from bodypad.protocol.chunk import Chunk
 
 Vec3 = tuple[float, float, float]
+T = TypeVar("T")
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,15 +100,116 @@ class FeatureTick(NamedTuple):
     features: FeatureFrame
 
 
-class Stage(Protocol):
-    """One step of the pipeline."""
+In = TypeVar("In", contravariant=True)
+Out = TypeVar("Out", covariant=True)
+
+
+@runtime_checkable
+class Stage(Protocol[In, Out]):
+    """One step of the pipeline: takes the previous stage's value (`In`), gives the next one's (`Out`)."""
 
     name: str
 
-    def process(self, value: Any) -> Any:
+    def process(self, value: In, /) -> Out | None:
         """Transform the previous stage's value; return None when there is nothing to pass on."""
+        ...
 
     def close(self) -> None:
         """Release what the stage holds (outputs release every held input here)."""
+        ...
 
 
+#: A stage of any kind, as the pipeline holds them: it chains them in order and checks nothing more.
+AnyStage = Stage[Never, object]
+
+
+@runtime_checkable
+class BlockStage(Protocol):
+    """A first stage that also takes many ticks at once (the fusion stage at full-speed replay)."""
+
+    name: str
+
+    def process_block(self, block: TickBlock, /) -> Sequence[object]:
+        """One value (or None) per tick of `block`, equal to what `process` gives tick by tick."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class FrontTick:
+    """One tick as the front hands it on: the first stage's `value` (None: nothing to pass on), how many
+    `chunks` it took, the seconds spent decoding (`decode_s`) and in the first stage (`first_s`), and
+    whether that stage ran (`first_ran`: the tick had packets)."""
+
+    value: object
+    chunks: int
+    decode_s: float
+    first_s: float
+    first_ran: bool
+
+
+#: Control requests the pipeline carries to the stages that act on them (`Request.name`).
+RECENTER = "recenter"        # the body faces forward again and the posture now is neutral (skeleton, features)
+PAUSE = "pause"              # the rules pause (every held input released); RESUME, TOGGLE_PAUSE alike
+RESUME = "resume"
+TOGGLE_PAUSE = "toggle_pause"
+HOTKEY = "hotkey"            # a profile hotkey was pressed (`Request.arg`: the key); the rules run its action
+
+
+@dataclass(frozen=True, slots=True)
+class Request:
+    """A control request: from a stage (`Requester`, e.g. a profile's recenter action) or from outside the
+    chain (`Pipeline.request`: the console's keys, desktop hotkeys). Every request takes the same route:
+    after a tick the pipeline hands it to every `RequestHandler`, which acts on it at its next tick."""
+
+    name: str
+    arg: str | None = None
+
+
+@runtime_checkable
+class Requester(Protocol):
+    """A stage that makes requests: asked after every tick."""
+
+    def take_requests(self) -> tuple[Request, ...]: ...
+
+
+@runtime_checkable
+class RequestHandler(Protocol):
+    """A stage that acts on requests (it ignores names it does not know)."""
+
+    def handle_request(self, request: Request, /) -> None: ...
+
+
+@dataclass(frozen=True, slots=True)
+class TickValues:
+    """What every stage returned this tick, by stage name, in chain order (what observers see)."""
+
+    values: dict[str, object]
+
+    def last(self, kind: type[T]) -> T | None:
+        """The value of the latest stage that returned a `kind` (e.g. the corrected `Pose`), or None."""
+        for value in reversed(self.values.values()):
+            if isinstance(value, kind):
+                return value
+        return None
+
+
+class Observer(Protocol):
+    """Watches each tick's values without taking part in the chain (the viewer, the console).
+
+    Called on the pipeline thread after the stages ran; it may make requests through the pipeline."""
+
+    name: str
+
+    def observe(self, tick: TickValues, /) -> None: ...
+
+
+class Recorder(Protocol):
+    """What the pipeline needs of a session writer (`bodypad.files.session.SessionWriter`)."""
+
+    def write_chunk(self, chunk: Chunk) -> None: ...
+
+    def write_event(self, t_s: float, event: dict[str, Any]) -> None: ...
+
+    def flush_if_due(self) -> None: ...
+
+    def close(self) -> None: ...

@@ -7,8 +7,8 @@
 - `Engine(profile).update(frame, t_s) -> [InputEvent]`: one tick; `state()` for the viewer;
 - `LiveEngine(path)` / `ProfileWatcher(path)`: hot reload that keeps the last good version;
 - `Feature` / `FeatureFrame` / `make_frame`: what the features stage hands the engine;
-- `RulesStage`: the engine as a pipeline stage (it takes `bodypad.pipeline.FeatureTick`); `shipped_profile(name)` finds the
-  shipped fps/flight/powerpoint profiles.
+- `RulesStage`: the engine as a pipeline stage (`bodypad.pipeline.FeatureTick` in);
+  `shipped_profile(name)` finds the shipped fps/flight/powerpoint profiles.
 
 The profile format is documented with examples in docs/profiles.md.
 """

@@ -7,10 +7,10 @@ the handlers (`bodypad.rules.handlers`) the engine owns:
   active layer is reset, so it releases what it holds;
 - pause: while paused only rules whose action is ``pause`` run (so a gesture can resume); every
   other rule is reset when the pause starts;
-- recenter: the current values of the relative features (lean, twist, head angles: those marked
-  ``relative`` in the catalogue) become their zero; every rule then sees value minus that offset.
-  `recenters` counts them, so the rules stage can ask the skeleton to face the body forward too
-  (`bodypad.rules.stage.RulesStage.take_requests`);
+- recenter: counted (`recenters`, `recentered_at_s`); the rules stage then asks the pipeline for a
+  ``recenter`` request (`bodypad.rules.stage.RulesStage.take_requests`): the features stage, the one
+  owner of the neutral posture, takes the current lean, twist and head angles as their zero, and the
+  skeleton turns the body to face forward;
 - control actions fired by rules are applied after all rules ran, in rule order, so one tick is
   one consistent snapshot;
 - sharing: two rules may hold the same key; it is pressed when the first takes it and released
@@ -25,40 +25,20 @@ Hotkeys (`Engine.hotkeys`, key name -> action) are listened for by the runner, w
 
 from __future__ import annotations
 
-from collections.abc import Callable, Container, Iterable, Iterator, Mapping
-from typing import Any
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import Any, Literal
 
-from bodypad.core.feature_catalog import FEATURES
 from bodypad.events import InputEvent, MouseMove, Neutral, Press, Release, SetAxis, SetHat, Tap, with_output
 from bodypad.rules import targets as T
-from bodypad.rules.frame import FeatureFrame, read_feature
+from bodypad.rules.frame import FeatureFrame
 from bodypad.rules.handlers import Cooldown, Handler, compile_rule, read_values
 from bodypad.rules.model import Control, DigitalRule, Output, Profile, Rule
 
-_RELATIVE = frozenset(name for name, spec in FEATURES.items() if spec.relative)
-
-
-def _recentered(frame: FeatureFrame, offsets: Mapping[str, float], read: Container[str]) -> FeatureFrame:
-    """The frame with recenter offsets subtracted from the relative number features that are usable
-    (the others, stale or missing, as they are), of those the rules `read` (the only ones they see);
-    the frame itself when there is nothing to subtract."""
-    shifted: dict[str, tuple[float, bool]] = {}
-    for name, offset in offsets.items():
-        if name not in read:
-            continue
-        value, usable = read_feature(frame, name, "number")
-        if usable:
-            shifted[name] = (value - offset, True)
-    return {**frame, **shifted} if shifted else frame
-
 
 class Engine:
-    """Runs one profile. Not thread-safe: call it from the pipeline thread only.
+    """Runs one profile. Not thread-safe: call it from the pipeline thread only."""
 
-    `offsets` carries recenter offsets over from a previous engine (a profile reload keeps them).
-    """
-
-    def __init__(self, profile: Profile, *, offsets: Mapping[str, float] | None = None) -> None:
+    def __init__(self, profile: Profile) -> None:
         self.profile = profile
         groups: dict[str, Cooldown] = {}
         self.handlers: list[Handler] = [
@@ -68,17 +48,14 @@ class Engine:
         # Every feature the rules read, once: one read per tick serves them all (unless a feature is read
         # as two kinds, which only an unvalidated profile can do: then each rule reads its own).
         self._reads = tuple(dict.fromkeys(read for handler in self.handlers for read in handler.reads))
-        self._read_names = frozenset(name for name, _ in self._reads)
-        self._shared_reads = len(self._read_names) == len(self._reads)
+        self._shared_reads = len({name for name, _ in self._reads}) == len(self._reads)
         #: Whether some rule runs in given layers only (else every rule is enabled while not paused).
         self._layered = any(handler.rule.layers is not None for handler in self.handlers)
         self.layer = profile.layers[0]
         self.paused = False
-        self.offsets: dict[str, float] = dict(offsets or {})
         self.recentered_at_s: float | None = None
         self.recenters = 0
         self.t_s: float | None = None
-        self._frame: FeatureFrame = {}
         self._holders: dict[str, set[str]] = {}
         self._device_of, self._output_of = _routes(profile)
         self._route: dict[str, str | None] = {h.name: rule_output(profile, h.rule) for h in self.handlers}
@@ -87,20 +64,18 @@ class Engine:
     def update(self, features: FeatureFrame, t_s: float) -> list[InputEvent]:
         """Run every enabled rule on this tick's features; the events to send, stamped `t_s`."""
         self.t_s = t_s
-        self._frame = features
-        view = _recentered(features, self.offsets, self._read_names) if self.offsets else features
         shared = self._shared_reads
         # every rule is enabled when not paused and in every layer: ask only otherwise (no rule changes the
         # layer or the pause: commands run after the rules)
         check = self.paused or self._layered
-        values, stale = read_values(view, self._reads) if shared else ({}, ())
+        values, stale = read_values(features, self._reads) if shared else ({}, ())
         events: list[InputEvent] = []
         commands: list[Control] = []
         for handler in self.handlers:
             if check and not self._enabled(handler):
                 continue
             if not shared:
-                produced = handler.update(view, t_s)
+                produced = handler.update(features, t_s)
             elif stale:  # the rule's own stale features, in its order (all of them when everything is stale)
                 own = handler.features if len(stale) == len(self._reads) else tuple(
                     name for name in handler.features if name in stale)
@@ -154,15 +129,10 @@ class Engine:
         self.paused = False
         return []
 
-    def recenter(self, t_s: float | None = None) -> dict[str, float]:
-        """The current relative features (from the last frame) become zero; returns the new offsets."""
-        for name in _RELATIVE:
-            value, usable = read_feature(self._frame, name, "number")
-            if usable:
-                self.offsets[name] = value
+    def recenter(self, t_s: float | None = None) -> None:
+        """Count a recenter action; the rules stage turns it into the pipeline's ``recenter`` request."""
         self.recentered_at_s = self._time(t_s)
         self.recenters += 1
-        return dict(self.offsets)
 
     @property
     def hotkeys(self) -> dict[str, Control]:
@@ -268,7 +238,6 @@ class Engine:
         return {
             "profile": self.profile.name, "source": self.profile.source, "layer": self.layer,
             "layers": list(self.profile.layers), "paused": self.paused, "t_s": self.t_s, "held": self.held,
-            "offsets": {k: round(v, 4) for k, v in sorted(self.offsets.items())},
             "recentered_at_s": self.recentered_at_s, "rules": rules,
         }
 
@@ -360,10 +329,14 @@ def rule_output(profile: Profile, rule: Rule) -> str | None:
     return rule.output
 
 
-def output_routes(profile: Profile) -> list[tuple[str | None, str, str]]:
+#: What a rule sends: a key or button, a gamepad axis, or relative mouse motion.
+RouteKind = Literal["button", "axis", "pointer"]
+
+
+def output_routes(profile: Profile) -> list[tuple[str | None, str, RouteKind]]:
     """What each rule sends where: (`rule_output`, target, kind), kind ``button``, ``axis`` or
     ``pointer`` (relative mouse motion, target ``""``); control actions send nothing."""
-    routes: list[tuple[str | None, str, str]] = []
+    routes: list[tuple[str | None, str, RouteKind]] = []
     for rule in profile.rules:
         if isinstance(rule, DigitalRule):
             if isinstance(rule.action, Output):

@@ -134,7 +134,7 @@ class LiveEngine:
         if not result.ok or result.profile is None:
             return []
         events = self.engine.release_all(t_s, f"profile reloaded: {self.watcher.path}")
-        self.engine = Engine(result.profile, offsets=self.engine.offsets)
+        self.engine = Engine(result.profile)
         return events
 
     def update(self, features: FeatureFrame, t_s: float) -> list[InputEvent]:

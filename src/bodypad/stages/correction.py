@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from bodypad.core.pose import Pose
 from bodypad.core.skeleton import Skeleton
 from bodypad.errors import CorrectionModelError
 from bodypad.learned.correction import CorrectionModel
@@ -45,12 +46,9 @@ class CorrectionStage:
         """The stage for the model saved at `path` (`CorrectionModel.load`), checked against `skeleton`."""
         return cls(CorrectionModel.load(path), skeleton, source=str(path))
 
-    def process(self, pose: Any) -> Any:
-        joints = getattr(pose, "joint_m", None)
-        if joints is None:
-            return pose
+    def process(self, pose: Pose) -> Pose:
         started = time.perf_counter()
-        out = dataclasses.replace(pose, joint_m=self.model.apply(joints))
+        out = dataclasses.replace(pose, joint_m=self.model.apply(pose.joint_m))
         self._ms.append((time.perf_counter() - started) * 1000.0)
         return out
 

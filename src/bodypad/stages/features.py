@@ -1,20 +1,12 @@
-"""The features stage: `Pose` in, `bodypad.rules.stage.FeatureTick` out (`bodypad.core.features`).
+"""The features stage: `Pose` in, `bodypad.pipeline.values.FeatureTick` out (`bodypad.core.features`).
 
 `FeaturesStage` runs `compute_features` on every pose and keeps the state between ticks; its
 `recenter()` makes the current lean, twist and head angles the neutral. With `gestures` (a
 `bodypad.learned.gestures.GestureFeatures`, built from a profile's ``gestures``) the frame also
-holds the learned gestures' features (``gesture.NAME``, ``gesture.NAME_distance``). It also passes anything
-that is not a `Pose` (None, a tick from a stage that has no pose yet) on as None.
+holds the learned gestures' features (``gesture.NAME``, ``gesture.NAME_distance``). It is the one owner
+of the neutral posture: the pipeline's ``recenter`` request resets it (`handle_request`).
 
-`TruthPoseStage` is a stand-in for the skeleton stage on simulated sources: for each pipeline
-`Tick` it returns the simulator's ground-truth `Pose` at the tick's source time (segment
-orientations, joint positions, angular velocities from `bodypad.sim.motion.kinematics`) and a
-ground-truth gait state (stance while the ankle is within `stance_height_m` of its standing
-height; heel strikes from the scenario; walking while the last heel strike is less than
-`walking_timeout_s` old; cadence over the last `cadence_strikes` strikes). A segment is fresh when
-the sensor on it is not stale in the pipeline's sensor table, so sensor dropouts show as stale
-features. Benchmarks and tests use it to score features and profiles against the simulator's
-truth independently of fusion and skeleton errors.
+`bodypad.stages.truth.TruthPoseStage` stands in for fusion and skeleton on simulated sources.
 """
 
 from __future__ import annotations
@@ -28,11 +20,11 @@ from bodypad.core.feature_catalog import Feature
 from bodypad.core.features import FeatureParams, FeatureState, compute_features, initial_state
 from bodypad.core.features import recenter as recenter_state
 from bodypad.core.pose import Pose
-from bodypad.pipeline.values import FeatureTick
+from bodypad.pipeline.values import RECENTER, FeatureTick, Request
 
 
 class FeaturesStage:
-    """Pipeline stage ``features``: `Pose` -> `FeatureTick(t_s, frame)`; None passes through."""
+    """Pipeline stage ``features``: `Pose` -> `FeatureTick(t_s, frame)`."""
 
     name = "features"
 
@@ -44,9 +36,7 @@ class FeaturesStage:
         self.frame: dict[str, Feature] = {}
         self.ticks = 0
 
-    def process(self, value: Any) -> FeatureTick | None:
-        if not isinstance(value, Pose):
-            return None
+    def process(self, value: Pose) -> FeatureTick:
         self.frame, self.state = compute_features(value, self.state, self.params)
         if self.gestures is not None:
             self.frame = {**self.frame, **self.gestures.update(value)}
@@ -56,6 +46,12 @@ class FeaturesStage:
     def recenter(self) -> None:
         """The last pose's lean, twist and head angles become the neutral posture."""
         self.state = recenter_state(self.state)
+
+    def handle_request(self, request: Request) -> None:
+        """``recenter`` (a profile's recenter action, the console's ``r``): this stage is the one owner of
+        the neutral posture; the posture of the tick just run is neutral from the next tick on."""
+        if request.name == RECENTER:
+            self.recenter()
 
     def close(self) -> None:
         """Nothing held: features are values."""

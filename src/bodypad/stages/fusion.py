@@ -59,7 +59,8 @@ class FusionStage:
         updated: set[int] = set()
         acc_now: dict[int, tuple[float, float, float]] = {}
         gyr_now: dict[int, tuple[float, float, float]] = {}
-        keep, t_now = self.earlier_for, {}
+        keep = self.earlier_for
+        t_now: dict[int, float] = {}
         earlier: dict[int, list[tuple[float, Vec3, Vec3]]] = {}
         sensors = self._sensors
         for packet in tick.packets:
@@ -71,10 +72,11 @@ class FusionStage:
                 ka, kg = sensor.acc_k, sensor.gyr_k
                 ax, ay, az = packet.acc_raw
                 gx, gy, gz = packet.gyr_raw
-                mag = packet.mag_raw
-                if mag is not None:
+                mag_raw = packet.mag_raw
+                mag = None
+                if mag_raw is not None:
                     km = sensor.mag_k
-                    mag = (mag[0] * km, mag[1] * km, mag[2] * km)
+                    mag = (mag_raw[0] * km, mag_raw[1] * km, mag_raw[2] * km)
                 acc, gyr = (ax * ka, ay * ka, az * ka), (gx * kg, gy * kg, gz * kg)
                 t_dev = sensor.clock.seconds(packet.t_device_us)
                 sensor.fusion.update(t_dev, acc, gyr, mag)
@@ -114,8 +116,8 @@ class FusionStage:
         upto = self._configuring_ticks(block, order, groups)
         if upto:
             head, tail = block.split(upto)
-            out = [self.process(t) for t in head.ticks()]
-            return out + self.process_block(tail) if tail.t_s else out
+            configuring = [self.process(t) for t in head.ticks()]
+            return configuring + self.process_block(tail) if tail.t_s else configuring
         for _, _, packet in block.decoded.others:  # same configuration: only the stored HELLO changes
             if isinstance(packet, Hello):
                 sensors[packet.sensor_id].hello = packet
@@ -182,36 +184,6 @@ class FusionStage:
             if sid not in latest:  # samples before any HELLO: counted tick by tick
                 upto = max(upto, int(block.sample_tick[order[stop - 1]]) + 1)
         return upto
-
-    @staticmethod
-    def pack_values(values: list[Orientations | None]) -> tuple[Any, ...]:
-        """Consecutive ticks' values as a few lists and one (R, 4) array, cheap to pickle: a full-speed
-        replay's front process sends them (`bodypad.pipeline.split`); `unpack_values` rebuilds them."""
-        live = [v for v in values if v is not None]
-        keys: list[tuple[int, ...]] = []
-        prev: tuple[int, ...] = ()
-        for v in live:
-            k = tuple(v.quat)
-            if k != prev:
-                prev = k
-            keys.append(prev)  # one object while the sensors stay the same: pickled once
-        quat = np.array([q for v in live for q in v.quat.values()], dtype=np.float64).reshape(-1, 4)
-        return (len(values), [j for j, v in enumerate(values) if v is not None], [v.t_s for v in live], keys, quat,
-                [tuple(v.updated) for v in live], [v.acc_m_s2 for v in live], [v.gyr_rad_s for v in live],
-                [v.earlier for v in live])
-
-    @staticmethod
-    def unpack_values(packed: tuple[Any, ...]) -> list[Orientations | None]:
-        """The values `pack_values` packed: equal, with the sensors in the same order."""
-        n, where, times, keys, quat, updated, acc, gyr, earlier = packed
-        out: list[Orientations | None] = [None] * n
-        rows = list(quat)
-        start = 0
-        for j, t_s, k, u, a, g, e in zip(where, times, keys, updated, acc, gyr, earlier, strict=True):
-            stop = start + len(k)
-            out[j] = Orientations(t_s, dict(zip(k, rows[start:stop], strict=True)), frozenset(u), a, g, e)
-            start = stop
-        return out
 
     def close(self) -> None:
         """Nothing held: orientations are values."""

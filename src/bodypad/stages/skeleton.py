@@ -29,6 +29,7 @@ reaches it as the pipeline request ``"recenter"`` (`handle_request`; `bodypad.pi
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -56,6 +57,7 @@ from bodypad.core.skeleton import (
 )
 from bodypad.core.steps import StepSource
 from bodypad.files.body_config import DEFAULT_BODY, BodyConfig
+from bodypad.pipeline.values import RECENTER, Orientations, Request
 
 #: Time constant (s) with which a planted ankle's height eases to the standing ankle height.
 FLOOR_EASE_S = 0.5
@@ -253,9 +255,9 @@ class SkeletonStage:
         """At the next tick, turn the body about the vertical to face +x and move it over the origin."""
         self._recenter_pending = True
 
-    def handle_request(self, name: str) -> None:
-        """A request from another stage through the pipeline: ``"recenter"`` (a profile's recenter action)."""
-        if name == "recenter":
+    def handle_request(self, request: Request) -> None:
+        """``recenter`` through the pipeline (a profile's recenter action, the console's ``r``)."""
+        if request.name == RECENTER:
             self.recenter()
 
     def _reset_root(self) -> None:
@@ -268,7 +270,7 @@ class SkeletonStage:
 
     # --- per tick ------------------------------------------------------------------------------
 
-    def process(self, value: Any) -> Pose | None:
+    def process(self, value: Orientations) -> Pose | None:
         t = float(value.t_s)
         quats: dict[int, np.ndarray] = value.quat
         if not quats:
@@ -447,7 +449,7 @@ class SkeletonStage:
             seg[i] = pelvis if follows == -1 else g if follows == -2 else seg[follows]
         return seg, fresh, pelvis
 
-    def _watch_rom(self, t: float, flagged: dict[str, np.ndarray], any_flagged: bool) -> None:
+    def _watch_rom(self, t: float, flagged: Mapping[str, np.ndarray | np.bool_], any_flagged: bool) -> None:
         if not any_flagged and not self._flag_since:
             return
         for joint, bad in flagged.items():
@@ -468,7 +470,7 @@ class SkeletonStage:
         return {"left": offsets[ls][2] + offsets[lt][2] + offsets[lp][2],
                 "right": offsets[rs][2] + offsets[rt][2] + offsets[rp][2]}
 
-    def _flight(self, t: float, value: Any) -> str:
+    def _flight(self, t: float, value: Orientations) -> str:
         """Feed the jump tracker the trunk sensor's specific force (world frame); returns its state."""
         sid = self._trunk_sensor
         acc = getattr(value, "acc_m_s2", None)

@@ -18,12 +18,13 @@ import numpy as np
 
 from bodypad.core.pose import GaitState, LegGait, Pose
 from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
+from bodypad.pipeline.values import Tick
 
 
 class TruthPoseStage:
-    """Pipeline stage ``skeleton`` (simulator ground truth): `Tick` -> `Pose`. See the module docstring."""
+    """Pipeline stage ``truth``, in place of fusion and skeleton: `Tick` -> `Pose`. See the module docstring."""
 
-    name = "skeleton"
+    name = "truth"
 
     def __init__(self, simulation: Any, *, stance_height_m: float = 0.02, walking_timeout_s: float = 0.8,
                  cadence_strikes: int = 4, block_s: float = 1.0) -> None:
@@ -83,11 +84,11 @@ class TruthPoseStage:
         support = "left" if legs["left"].phase == "stance" or legs["right"].phase == "swing" else "right"
         return GaitState(legs["left"], legs["right"], support, bool(walking), cadence)
 
-    def process(self, tick: Any) -> Pose:
+    def process(self, tick: Tick) -> Pose:
         t_s = float(tick.t_s)
         quat, joints, omega = self._lookup(t_s)
         fresh = np.zeros(len(SEGMENT_INDEX), dtype=bool)
-        stale = set(tick.sensors.stale(t_s)) if getattr(tick, "sensors", None) is not None else set()
+        stale = set(tick.sensors.stale(t_s))
         for sid, seg in self.sensor_segment.items():
             fresh[seg] = sid not in stale
         gait = self.gait(t_s, joints)
