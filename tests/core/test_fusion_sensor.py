@@ -200,8 +200,8 @@ def test_mount_is_applied_before_the_filter():
     raw_gyr = gyr @ r
     plain = SensorFusion(SensorSpec(RATE), "paper-ekf")
     mounted = SensorFusion(SensorSpec(RATE), "paper-ekf", mount="+X-Z+Y")
-    qa, _ = plain.update_batch(t, acc, gyr)
-    qb, _ = mounted.update_batch(t, raw_acc, raw_gyr)
+    qa, _ = plain.update_many(t, acc, gyr)
+    qb, _ = mounted.update_many(t, raw_acc, raw_gyr)
     np.testing.assert_allclose(qa, qb, atol=1e-9)
 
 
@@ -212,7 +212,7 @@ def test_front_end_batch_equals_streaming_and_snapshot_resumes(name):
     acc[150] = np.nan  # a bad sample in the middle
     spec = SensorSpec(RATE, has_mag=True)
     a = SensorFusion(spec, name)
-    qa, used = a.update_batch(t, acc, gyr, mag)
+    qa, used = a.update_many(t, acc, gyr, mag)
     assert not used[150] and used.sum() == len(t) - 1
     b = SensorFusion(spec, name)
     qb = np.empty_like(qa)
@@ -222,12 +222,12 @@ def test_front_end_batch_equals_streaming_and_snapshot_resumes(name):
     np.testing.assert_array_equal(qa, qb)
     # snapshot in the middle of start-up, resume on a twin
     c = SensorFusion(spec, name)
-    c.update_batch(t[:200], acc[:200], gyr[:200], mag[:200])
+    c.update_many(t[:200], acc[:200], gyr[:200], mag[:200])
     snap = c.get_state()
-    tail_c, _ = c.update_batch(t[200:], acc[200:], gyr[200:], mag[200:])
+    tail_c, _ = c.update_many(t[200:], acc[200:], gyr[200:], mag[200:])
     d = SensorFusion(spec, name)
     d.set_state(snap)
-    tail_d, _ = d.update_batch(t[200:], acc[200:], gyr[200:], mag[200:])
+    tail_d, _ = d.update_many(t[200:], acc[200:], gyr[200:], mag[200:])
     np.testing.assert_array_equal(tail_c, tail_d)
     np.testing.assert_array_equal(tail_c, qa[200:])
     assert c.status == d.status
@@ -266,16 +266,19 @@ def test_update_many_leaves_the_state_streaming_leaves(name, mounted):
         t, acc, gyr, mag = _troubled(seed)
         streamed = SensorFusion(spec, name, mount=mount)
         each = np.empty((len(t), 4))
+        each_used = np.empty(len(t), dtype=bool)
         for i in range(len(t)):
-            streamed.update(float(t[i]), acc[i].tolist(), gyr[i].tolist(), mag[i].tolist())
+            each_used[i] = streamed.update(float(t[i]), acc[i].tolist(), gyr[i].tolist(), mag[i].tolist())
             each[i] = streamed.quat
         rng = np.random.default_rng(seed)
         # the whole recording in one call, and in calls of random lengths
         for cuts in ([0, len(t)], np.unique(np.concatenate([[0, len(t)], rng.integers(0, len(t), 12)]))):
             batched = SensorFusion(spec, name, mount=mount)
-            quats = np.concatenate([batched.update_many(t[a:b], acc[a:b], gyr[a:b], mag[a:b])
-                                    for a, b in zip(cuts[:-1], cuts[1:], strict=True)])
+            parts = [batched.update_many(t[a:b], acc[a:b], gyr[a:b], mag[a:b])
+                     for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+            quats, used = np.concatenate([q for q, _ in parts]), np.concatenate([u for _, u in parts])
             np.testing.assert_array_equal(quats, each)
+            np.testing.assert_array_equal(used, each_used)
             np.testing.assert_array_equal(batched.quat, streamed.quat)
             assert batched.get_state()["front"] == streamed.get_state()["front"]
             assert batched.status == streamed.status
@@ -309,7 +312,7 @@ def test_update_many_through_start_up_leaves_the_state_streaming_leaves(name):
             each[i] = streamed.quat
         for cuts in ([0, len(t)], [0, 5, 390, 399, 401, 600, 1040, len(t)]):
             batched = SensorFusion(SensorSpec(RATE), name, health=health)
-            quats = np.concatenate([batched.update_many(t[a:b], acc[a:b], gyr[a:b])
+            quats = np.concatenate([batched.update_many(t[a:b], acc[a:b], gyr[a:b])[0]
                                     for a, b in zip(cuts[:-1], cuts[1:], strict=True)])
             np.testing.assert_array_equal(quats, each, err_msg=what)
             assert batched.get_state()["front"] == streamed.get_state()["front"], what

@@ -178,23 +178,23 @@ class GaitDetector:
                     (both_down and self._both_down_since is not None and t_s - self._both_down_since >= p.confirm_s):
                 self.walking = self.tentative = False
         elif self.walking:
-            interval = self.step_interval_s() or p.max_step_s
-            stop_s = float(min(max(p.stop_fraction * interval, p.min_stop_s), p.max_stop_s))
-            last = self.last_strike_s
+            typical_s = self.step_interval_s() or p.max_step_s
+            stop_s = float(min(max(p.stop_fraction * typical_s, p.min_stop_s), p.max_stop_s))
+            strike_s = self.last_strike_s
             if (both_down and self._both_down_since is not None and t_s - self._both_down_since >= stop_s) or \
-                    (last is not None and t_s - last > p.max_step_s):
+                    (strike_s is not None and t_s - strike_s > p.max_step_s):
                 self.walking = False
-        interval = self.step_interval_s() if self.walking else None
-        cadence = 60.0 / interval if interval else 0.0
+        interval_s = self.step_interval_s() if self.walking else None
+        cadence = 60.0 / interval_s if interval_s else 0.0
         left_strikes, right_strikes = strikes["left"], strikes["right"]
         left_gait = LegGait(left, tuple(left_strikes)) if left_strikes or left not in _NO_STRIKES else _NO_STRIKES[left]
         right_gait = LegGait(right, tuple(right_strikes)) if right_strikes or right not in _NO_STRIKES else \
             _NO_STRIKES[right]
-        last = self._state
-        if last is None or last.left is not left_gait or last.right is not right_gait or \
-                last.support != self.support or last.walking != self.walking or last.cadence_steps_min != cadence:
-            last = self._state = GaitState(left_gait, right_gait, self.support, self.walking, cadence)
-        return last  # a state equal to the last tick's is that same (frozen) value
+        state = self._state
+        if state is None or state.left is not left_gait or state.right is not right_gait or \
+                state.support != self.support or state.walking != self.walking or state.cadence_steps_min != cadence:
+            state = self._state = GaitState(left_gait, right_gait, self.support, self.walking, cadence)
+        return state  # a state equal to the last tick's is that same (frozen) value
 
     def _on_strike(self, t_s: float, side: str) -> None:
         p = self.params
@@ -218,12 +218,12 @@ class GaitDetector:
             other = "right" if side == "left" else "left"
             # How long both feet were down before this lift (the double stance is still on record here).
             stood_s = t - self._both_down_since if self._both_down_since is not None else 0.0
-            last = self._strikes[-1] if self._strikes else None
-            recent = last is not None and t - last[0] <= p.max_step_s
-            if recent and last[1] == other and stood_s < p.confirm_s:  # the next step after the other foot's
+            strike_s, strike_side = self._strikes[-1] if self._strikes else (None, None)
+            recent = strike_s is not None and t - strike_s <= p.max_step_s
+            if recent and strike_side == other and stood_s < p.confirm_s:  # the next step after the other foot's
                 self.walking, self.tentative = True, False
-            elif self.tentative and last is not None and last[1] == side:  # the same foot again: tapping
+            elif self.tentative and strike_side == side:  # the same foot again: tapping
                 self.walking = self.tentative = False
             elif (not self.walking or self.tentative) and self.phase[other] == "stance" and \
-                    not (recent and last[1] == side):
+                    not (recent and strike_side == side):
                 self.walking, self.tentative = True, True  # the first step from standing (not a re-lift)

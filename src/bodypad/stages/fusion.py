@@ -136,7 +136,7 @@ class FusionStage:
             mag = None
             if sensor.fusion.filter.use_mag:
                 mag = np.where(columns.has_mag[rows][:, None], columns.mag_raw[rows] * sensor.mag_k, np.nan)
-            quats = sensor.fusion.update_many(t_dev_s, acc, gyr, mag)
+            quats, _ = sensor.fusion.update_many(t_dev_s, acc, gyr, mag)
             m = sensor.fusion.mount
             if m is not None:
                 acc, gyr = m.apply(acc), m.apply(gyr)

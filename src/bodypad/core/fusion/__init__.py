@@ -5,6 +5,7 @@
 - `gravity_ekf.GravityEkfFilter` ("paper-ekf"): the paper's gravity EKF, eq. (2)–(5), (11)–(13);
 - `algorithm2.Algorithm2Filter` ("paper-alg2"): the paper's Algorithm 2, eq. (14)/(15);
 - `registry`: names to filters (`make_filter`);
+- `screen.SampleScreen`: which samples are usable, used clipped or skipped, with their counts;
 - `sensor.SensorFusion`: per-sensor screening, mount, start-up bias and status (`health`).
 
 Quaternions are (w, x, y, z), sensor (or mounted frame) to world, world z-up.

@@ -1,8 +1,9 @@
 """Per-sensor health: the settings, the start-up phases, the flags and the status a front-end reports.
 
 `bodypad.core.fusion.sensor.SensorFusion` screens every sample with these settings before the filter
-sees it. Nothing here raises on bad input: bad samples are skipped (or partly used, as documented on
-`SensorFusion`), counted in `FusionStatus.counters` and shown in `FusionStatus.flags`.
+sees it (`bodypad.core.fusion.screen`). Nothing here raises on bad input: bad samples are skipped (or
+partly used, as documented on `SensorFusion`), counted in `FusionStatus.counters` and shown in
+`FusionStatus.flags`.
 """
 
 from __future__ import annotations

@@ -3,7 +3,8 @@
 The pipeline keeps one `SensorFusion` per sensor and calls ``update(t_s, acc_m_s2, gyr_rad_s, mag_uT)``
 with each scaled sample (the HELLO full-scale ranges give the units, `bodypad.protocol.scaling`), then
 reads `quat` (sensor-to-world, or mounted-frame-to-world when a mount is set; (w, x, y, z)) and
-`status`. `update` never raises on bad input. Per sample, in this order:
+`status`. `update` never raises on bad input. Per sample, in this order (1-4 are the screening of
+`bodypad.core.fusion.screen`):
 
 1. **values**: NaN, infinite or impossible (beyond the full scale, or ``max_acc_m_s2`` /
    ``max_gyr_rad_s`` when the range is unknown) acc/gyr → skipped, ``bad_value``;
@@ -30,7 +31,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,11 +42,14 @@ from bodypad.core.frames import STANDARD_GRAVITY_M_S2, Mount
 from bodypad.core.fusion import health as H
 from bodypad.core.fusion.base import FusionConfigError, OrientationFilter, Vec3
 from bodypad.core.fusion.registry import DEFAULT_FILTER, make_filter
+from bodypad.core.fusion.screen import SampleScreen
 
 _DEG = math.pi / 180.0
 #: Shortest run of clean samples `SensorFusion.update_many` hands the filter in one call.
 BATCH_MIN = 8
 _KEEP_STILL = H.Phase.KEEP_STILL
+#: A still block: (samples, start time s, sums of gyr rad/s x, y, z and acc m/s² x, y, z); none yet.
+_NO_BLOCK = (0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -76,12 +80,8 @@ class SensorSpec:
         )
 
 
-def _zero_counters() -> dict[str, int]:
-    return dict.fromkeys(H.COUNTERS, 0)
-
-
 class SensorFusion:
-    """Per-sensor fusion: health screening, mount, start-up bias, one orientation filter.
+    """Per-sensor fusion: sample screening (`screen.SampleScreen`), mount, start-up bias, one orientation filter.
 
     ``filter`` is a registered name (``"vqf"``, ``"paper-ekf"``, ``"paper-alg2"``) or a ready filter;
     9D is used when the sensor has a magnetometer and the filter supports it. ``mount`` is a mount
@@ -109,56 +109,36 @@ class SensorFusion:
             self.mount = None
         self.health = health or H.HealthParams()
         hp = self.health
-        self._dt_nominal = 1.0 / spec.rate_hz
-        self._acc_sat = None if spec.acc_range_m_s2 is None else spec.acc_range_m_s2 * hp.saturation_fraction
-        self._gyr_sat = None if spec.gyr_range_rad_s is None else spec.gyr_range_rad_s * hp.saturation_fraction
-        # beyond the full scale (a little margin) or, unknown range, beyond physical plausibility
-        self._acc_max = hp.max_acc_m_s2 if spec.acc_range_m_s2 is None else 1.05 * spec.acc_range_m_s2
-        self._gyr_max = hp.max_gyr_rad_s if spec.gyr_range_rad_s is None else 1.05 * spec.gyr_range_rad_s
-        self._stuck_n = max(8, math.ceil(hp.stuck_min_s * spec.rate_hz))
-        self._gyr_dev2 = hp.still_gyr_dev_rad_s**2
-        self._acc_dev2 = hp.still_acc_dev_m_s2**2
+        self.screen = SampleScreen(spec.rate_hz, spec.acc_range_m_s2, spec.gyr_range_rad_s, hp, self.filter.use_mag)
+        # still periods: squared deviations from a block's mean, (rad/s)² and (m/s²)², and shortest length, s
+        self._still_limits = (hp.still_gyr_dev_rad_s**2, hp.still_acc_dev_m_s2**2, hp.still_min_s)
         self._use_mag = self.filter.use_mag
-        self._max_gap_s = hp.max_gap_s
-        self._resync_after = hp.resync_after
         self._startup_timeout_s = hp.startup_timeout_s
-        self._still_min_s = hp.still_min_s
         self._reset_front()
 
     # -- state ------------------------------------------------------------------------------------------
     def _reset_front(self) -> None:
-        self._counts = _zero_counters()
+        self.screen.reset()
         self._phase = H.Phase.WAITING
         self._t_first: float | None = None
-        self._t_last: float | None = None
-        self._bad_t_run = 0
-        self._prev: tuple[float, ...] | None = None
-        self._same_run = 0
-        # still block: first sample (gyr, acc), start time, count, sums
-        self._blk_n = 0
-        self._blk_t0 = 0.0
-        self._blk_sum = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        self._blk = _NO_BLOCK  # the still block being measured
         self._bias_source = "none"
         self._acc_norm_rest: float | None = None
         self._acc_norm_off = False
         self._no_still = False
-        # last time (sensor clock) each short-lived condition was seen
-        self._seen: dict[str, float] = {}
-        self._stuck_now = False
 
     def reset(self) -> None:
         """Forget everything (a new sensor or a reconnect that should start over): filter and front-end."""
         self.filter.reset()
         self._reset_front()
 
-    _FRONT_FIELDS = ("_counts", "_phase", "_t_first", "_t_last", "_bad_t_run", "_prev", "_same_run", "_blk_n",
-                     "_blk_t0", "_blk_sum", "_bias_source", "_acc_norm_rest", "_acc_norm_off",
-                     "_no_still", "_seen", "_stuck_now")
+    _FRONT_FIELDS = ("_phase", "_t_first", "_blk", "_bias_source", "_acc_norm_rest", "_acc_norm_off", "_no_still")
 
     def get_state(self) -> dict[str, Any]:
         """Snapshot of front-end and filter state (deep copy); `set_state` on a twin resumes identically."""
         front = {name: copy.deepcopy(getattr(self, name)) for name in self._FRONT_FIELDS}
         front["_phase"] = self._phase.value
+        front["screen"] = self.screen.get_state()
         return {"front": front, "filter": self.filter.get_state()}
 
     def set_state(self, state: Mapping[str, Any]) -> None:
@@ -169,6 +149,7 @@ class SensorFusion:
             if name == "_phase":
                 value = H.Phase(value)
             setattr(self, name, value)
+        self.screen.set_state(front["screen"])
         self.filter.set_state(state["filter"])
 
     # -- per sample ----------------------------------------------------------------------------------------
@@ -178,85 +159,18 @@ class SensorFusion:
         Returns True when the sample reached the filter (possibly as a gyroscope-only step), False when it
         was skipped. Never raises on bad values.
         """
-        c = self._counts
-        c["samples"] += 1
-        try:
-            ax, ay, az = acc_m_s2
-            gx, gy, gz = gyr_rad_s
-            t = float(t_s)
-            s = ax + ay + az + gx + gy + gz
-            amax = max(abs(ax), abs(ay), abs(az))
-            gmax = max(abs(gx), abs(gy), abs(gz))
-            finite = s - s == 0.0 and amax <= self._acc_max and gmax <= self._gyr_max
-        except (TypeError, ValueError):
-            finite = False
-        if not finite:
-            c["bad_value"] += 1
-            self._seen[H.BAD_VALUE] = self._t_last if self._t_last is not None else 0.0
+        # 1.-4. values, time, stuck, saturation
+        dt_s, acc_ok, mag, discontinuous = self.screen.check(t_s, acc_m_s2, gyr_rad_s, mag_uT)
+        if discontinuous:
+            self._blk = _NO_BLOCK
+        if dt_s is None:
             return False
-        # 2. time
-        last = self._t_last
-        if t - t != 0.0:
-            c["bad_time"] += 1
-            self._seen[H.BAD_TIME] = last if last is not None else 0.0
-            return False
-        dt = self._dt_nominal
-        if last is None:
+        t = float(t_s)
+        if self._t_first is None:
             self._t_first = t
-            self._phase = H.Phase.KEEP_STILL
-        else:
-            step = t - last
-            if step <= 0.0:
-                self._bad_t_run += 1
-                self._seen[H.BAD_TIME] = last
-                if self._bad_t_run < self._resync_after:
-                    c["bad_time"] += 1
-                    return False
-                c["time_resync"] += 1
-                self._blk_n = 0
-            elif step > self._max_gap_s:
-                c["gaps"] += 1
-                self._seen[H.GAP] = t
-                self._blk_n = 0
-            else:
-                dt = step
-        self._bad_t_run = 0
-        self._t_last = t
-        # 3. stuck
-        cur = (ax, ay, az, gx, gy, gz)
-        if cur == self._prev:
-            self._same_run += 1
-            if self._same_run >= self._stuck_n:
-                c["stuck"] += 1
-                self._stuck_now = True
-                self._blk_n = 0
-                return False
-        else:
-            self._prev = cur
-            self._same_run = 0
-            self._stuck_now = False
-        # 4. saturation
-        acc_ok = True
-        lim = self._acc_sat
-        if lim is not None and amax >= lim:
-            acc_ok = False
-            c["acc_saturated"] += 1
-            self._seen[H.ACC_SATURATED] = t
-        lim = self._gyr_sat
-        if lim is not None and gmax >= lim:
-            c["gyr_saturated"] += 1
-            self._seen[H.GYR_SATURATED] = t
-        mag = None
-        if self._use_mag:
-            try:
-                mx, my, mz = mag_uT  # type: ignore[misc]
-                sm = mx + my + mz
-                if sm - sm == 0.0:
-                    mag = (mx, my, mz)
-            except (TypeError, ValueError):
-                pass
-            if mag is None:
-                c["mag_missing"] += 1
+            self._phase = _KEEP_STILL
+        ax, ay, az = acc_m_s2
+        gx, gy, gz = gyr_rad_s
         # 5. mount
         m = self.mount
         if m is not None:
@@ -266,92 +180,31 @@ class SensorFusion:
                 mag = m.apply3(*mag)
         # 6. still periods: start-up bias and |acc| at rest
         if acc_ok:
-            self._still(t, gx, gy, gz, ax, ay, az)
+            self._still_run(((t, gx, gy, gz, ax, ay, az),))
             acc = (ax, ay, az)
         else:
-            self._blk_n = 0
+            self._blk = _NO_BLOCK
             acc = None
-        if self._phase is _KEEP_STILL and t - self._t_first > self._startup_timeout_s:  # type: ignore[operator]
+        if self._phase is _KEEP_STILL and t - self._t_first > self._startup_timeout_s:
             self._phase = H.Phase.RUNNING
             self._no_still = True
         # 7. filter
-        self.filter.update(acc, (gx, gy, gz), mag, dt)
-        c["used"] += 1
+        self.filter.update(acc, (gx, gy, gz), mag, dt_s)
         return True
 
-    def _still(self, t: float, gx: float, gy: float, gz: float, ax: float, ay: float, az: float) -> None:
-        n = self._blk_n
-        if n:
-            # distance from the block's running mean, so postural sway around the mean stays "still"
-            r = self._blk_sum
-            k = 1.0 / n
-            d0 = gx - r[0] * k
-            d1 = gy - r[1] * k
-            d2 = gz - r[2] * k
-            e0 = ax - r[3] * k
-            e1 = ay - r[4] * k
-            e2 = az - r[5] * k
-            if d0 * d0 + d1 * d1 + d2 * d2 > self._gyr_dev2 or e0 * e0 + e1 * e1 + e2 * e2 > self._acc_dev2:
-                n = 0
-        if n == 0:
-            self._blk_sum = [gx, gy, gz, ax, ay, az]
-            self._blk_t0 = t
-            self._blk_n = 1
-            return
-        s = self._blk_sum
-        s[0] += gx
-        s[1] += gy
-        s[2] += gz
-        s[3] += ax
-        s[4] += ay
-        s[5] += az
-        n += 1
-        self._blk_n = n
-        if t - self._blk_t0 >= self._still_min_s:
-            self._still_done(n, s)
-            self._blk_n = 0
+    def _still_run(self, rows: Sequence[Sequence[float]], until_done: bool = False) -> int:
+        """Find still periods in consecutive samples (times increasing), each row (t_s, gyr_rad_s ×3,
+        acc_m_s2 ×3) in the mounted frame.
 
-    def _still_many(self, t_s: NDArray[np.float64], gyr: NDArray[np.float64], acc: NDArray[np.float64],
-                    until_done: bool = False) -> int:
-        """`_still` for consecutive samples (mounted): the same blocks and still periods, walked only where
-        one can end. With `until_done`, stops before the first sample that would complete a still period
-        (the state as after the sample before it); returns how many samples it took.
-
-        A sample further than twice a threshold from the sample before it (gyroscope or accelerometer)
-        starts a new block whatever came before: a sample that joined a block lies within the threshold
-        of the block's mean, and so does the mean after it, so the next sample within the threshold of
-        that mean is within twice the threshold of it. Between two such breaks a block can only
-        complete when the stretch lasts ``still_min_s``; other stretches are skipped. The first stretch
-        (it continues the block from before) and the last (it leaves the state) are always walked."""
-        n_rows = t_s.shape[0]
-        if n_rows == 0:
-            return 0
-        dg, da = np.diff(gyr, axis=0), np.diff(acc, axis=0)
-        margin = 4.0 * (1.0 + 1e-9)  # (2·threshold)², kept clear of rounding
-        breaks = (np.einsum("ij,ij->i", dg, dg) > margin * self._gyr_dev2) | \
-            (np.einsum("ij,ij->i", da, da) > margin * self._acc_dev2)
-        starts = [0, *(np.flatnonzero(breaks) + 1).tolist()]
-        stops = [*starts[1:], n_rows]
-        tl = t_s.tolist()
-        last = len(starts) - 1
-        for k, (a, b) in enumerate(zip(starts, stops, strict=True)):
-            if k == 0 or k == last or tl[b - 1] - tl[a] >= self._still_min_s:
-                if k:
-                    self._blk_n = 0  # a break: a new block starts here
-                taken = self._still_run(tl[a:b], gyr[a:b].tolist(), acc[a:b].tolist(), until_done)
-                if taken < b - a:
-                    return a + taken
-        return n_rows
-
-    def _still_run(self, t_s: list[float], gyr: list[list[float]], acc: list[list[float]],
-                   until_done: bool = False) -> int:
-        """`_still` for consecutive samples (times increasing), the block kept in local variables: the same
-        numbers. `until_done`: see `_still_many`. Returns how many samples it took."""
-        gyr_dev2, acc_dev2, still_min_s = self._gyr_dev2, self._acc_dev2, self._still_min_s
-        n, t0 = self._blk_n, self._blk_t0
-        s0, s1, s2, s3, s4, s5 = self._blk_sum
-        taken = len(t_s)
-        for t, (gx, gy, gz), (ax, ay, az) in zip(t_s, gyr, acc, strict=True):
+        A sample within ``still_gyr_dev_rad_s`` and ``still_acc_dev_m_s2`` of the current block's mean
+        joins the block (so postural sway around the mean stays "still"); any other starts a new block.
+        A block that lasts ``still_min_s`` is a still period (`_still_done`). With `until_done`, stops
+        before the first sample that would complete one, the state as after the sample before it.
+        Returns how many samples it took."""
+        gyr_dev2, acc_dev2, still_min_s = self._still_limits
+        n, t0, s0, s1, s2, s3, s4, s5 = self._blk
+        for row in rows:
+            t, gx, gy, gz, ax, ay, az = row
             if n:
                 k = 1.0 / n
                 d0 = gx - s0 * k
@@ -368,8 +221,8 @@ class SensorFusion:
                 n = 1
                 continue
             if until_done and t - t0 >= still_min_s:
-                taken = t_s.index(t)
-                break
+                self._blk = (n, t0, s0, s1, s2, s3, s4, s5)
+                return rows.index(row)  # times increase, so this row is the only one equal to it
             s0 += gx
             s1 += gy
             s2 += gz
@@ -378,13 +231,47 @@ class SensorFusion:
             s5 += az
             n += 1
             if t - t0 >= still_min_s:
-                self._still_done(n, [s0, s1, s2, s3, s4, s5])
+                self._still_done(n, (s0, s1, s2, s3, s4, s5))
                 n = 0
-        self._blk_n, self._blk_t0 = n, t0
-        self._blk_sum = [s0, s1, s2, s3, s4, s5]
-        return taken
+        self._blk = (n, t0, s0, s1, s2, s3, s4, s5)
+        return len(rows)
 
-    def _still_done(self, n: int, s: list[float]) -> None:
+    def _still_many(self, t_s: NDArray[np.float64], gyr: NDArray[np.float64], acc: NDArray[np.float64],
+                    until_done: bool = False) -> int:
+        """`_still_run` over (N,) times and (N, 3) mounted arrays, walking only the stretches where a still
+        period can end: the same blocks, still periods and state. `until_done` and the result as there.
+
+        A sample further than twice a threshold from the sample before it (gyroscope or accelerometer)
+        starts a new block whatever came before: a sample that joined a block lies within the threshold
+        of the block's mean, and so does the mean after it, so the next sample within the threshold of
+        that mean is within twice the threshold of it. Between two such breaks a block can only
+        complete when the stretch lasts ``still_min_s``; other stretches are skipped. The first stretch
+        (it continues the block from before) and the last (it leaves the state) are always walked."""
+        n_rows = t_s.shape[0]
+        if n_rows == 0:
+            return 0
+        gyr_dev2, acc_dev2, still_min_s = self._still_limits
+        dg, da = np.diff(gyr, axis=0), np.diff(acc, axis=0)
+        margin = 4.0 * (1.0 + 1e-9)  # (2·threshold)², kept clear of rounding
+        breaks = (np.einsum("ij,ij->i", dg, dg) > margin * gyr_dev2) | \
+            (np.einsum("ij,ij->i", da, da) > margin * acc_dev2)
+        starts = [0, *(np.flatnonzero(breaks) + 1).tolist()]
+        stops = [*starts[1:], n_rows]
+        tl = t_s.tolist()
+        rows = np.concatenate((t_s[:, None], gyr, acc), axis=1)
+        final = len(starts) - 1
+        for k, (a, b) in enumerate(zip(starts, stops, strict=True)):
+            if k == 0 or k == final or tl[b - 1] - tl[a] >= still_min_s:
+                if k:
+                    self._blk = _NO_BLOCK  # a break: a new block starts here
+                taken = self._still_run(rows[a:b].tolist(), until_done)
+                if taken < b - a:
+                    return a + taken
+        return n_rows
+
+    def _still_done(self, n: int, s: Sequence[float]) -> None:
+        """A still period of `n` samples, `s` the sums of gyr (rad/s) and acc (m/s²): |acc| at rest, and the
+        gyroscope bias while none is known (seeded, the filter's own kept, or the filter restarted)."""
         hp = self.health
         bx, by, bz = s[0] / n, s[1] / n, s[2] / n
         if math.sqrt(bx * bx + by * by + bz * bz) > hp.bias_max_rad_s:
@@ -420,70 +307,54 @@ class SensorFusion:
             self._phase = H.Phase.RUNNING
 
     # -- batches -----------------------------------------------------------------------------------------
-    def update_many(self, t_s: NDArray[np.float64], acc_m_s2: NDArray[np.float64], gyr_rad_s: NDArray[np.float64],
-                    mag_uT: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
-        """`update` over (N,) times and (N, 3) float arrays: the orientation after each sample (N, 4), and
-        the same state as N calls of `update` leave.
+    def update_many(self, t_s: ArrayLike, acc_m_s2: ArrayLike, gyr_rad_s: ArrayLike,
+                    mag_uT: ArrayLike | None = None) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """`update` over (N,) times and (N, 3) acc, gyr and mag arrays (a missing magnetometer sample: NaN):
+        the orientation after each sample (N, 4) and which samples reached the filter (N,), with the same
+        numbers and state as N calls of `update`.
 
-        A run of at least `BATCH_MIN` samples that needs none of the front-end's corrections (values
-        finite, in range and unsaturated; time steps positive and within ``max_gap_s``; no repeated
-        sample; every magnetometer value present when used) goes to the filter's `update_batch` in one
-        call, during start-up up to the sample that completes a still period or times out; the samples
-        around it one by one.
+        A run of at least `BATCH_MIN` samples that needs none of the screening's corrections
+        (`SampleScreen.clean_prefix`) goes to the filter's `update_batch` in one call, during start-up up
+        to the sample that completes a still period or times out; the samples around it one by one.
         """
-        n = t_s.shape[0]
+        t = np.asarray(t_s, dtype=np.float64)
+        acc = np.asarray(acc_m_s2, dtype=np.float64)
+        gyr = np.asarray(gyr_rad_s, dtype=np.float64)
+        mag = None if mag_uT is None else np.asarray(mag_uT, dtype=np.float64)
+        n = t.shape[0] if t.ndim == 1 else -1
+        if n < 0 or acc.shape != (n, 3) or gyr.shape != (n, 3) or (mag is not None and mag.shape != (n, 3)):
+            raise ValueError(f"expected t (N,), acc, gyr and mag (N, 3); got {t.shape}, {acc.shape}, {gyr.shape}"
+                             f"{'' if mag is None else ', ' + str(mag.shape)}")
         quats = np.empty((n, 4))
+        used = np.ones(n, dtype=bool)
+        screen = self.screen
         i = 0
         while i < n:
-            clean = self._clean_prefix(t_s[i:], acc_m_s2[i:], gyr_rad_s[i:], None if mag_uT is None else mag_uT[i:]) \
+            clean = screen.clean_prefix(t[i:], acc[i:], gyr[i:], None if mag is None else mag[i:]) \
                 if n - i >= BATCH_MIN else 0
             if clean >= BATCH_MIN:
                 j = i + clean
-                taken = self._update_clean(quats[i:j], t_s[i:j], acc_m_s2[i:j], gyr_rad_s[i:j],
-                                           None if mag_uT is None else mag_uT[i:j])
+                taken = self._update_clean(quats[i:j], t[i:j], acc[i:j], gyr[i:j], None if mag is None else mag[i:j])
                 i += taken
                 if taken == clean:
                     continue
             # where a batch cannot start or had to stop: the next samples one by one
             j = min(n, i + BATCH_MIN)
-            tl, al, gl = t_s[i:j].tolist(), acc_m_s2[i:j].tolist(), gyr_rad_s[i:j].tolist()
-            ml = mag_uT[i:j].tolist() if mag_uT is not None else None
+            tl, al, gl = t[i:j].tolist(), acc[i:j].tolist(), gyr[i:j].tolist()
+            ml = mag[i:j].tolist() if mag is not None else None
             f = self.filter
             for k in range(j - i):
-                self.update(tl[k], al[k], gl[k], None if ml is None else ml[k])
+                used[i + k] = self.update(tl[k], al[k], gl[k], None if ml is None else ml[k])
                 quats[i + k] = f.quat
             i = j
-        return quats
-
-    def _clean_prefix(self, t_s: NDArray[np.float64], acc: NDArray[np.float64], gyr: NDArray[np.float64],
-                      mag: NDArray[np.float64] | None) -> int:
-        """How many leading samples `update_many` may give the filter without the per-sample front-end."""
-        if self._t_last is None:
-            return 0
-        amax, gmax = np.abs(acc).max(axis=1), np.abs(gyr).max(axis=1)
-        steps = np.diff(t_s, prepend=self._t_last)
-        ok = (amax <= self._acc_max) & (gmax <= self._gyr_max) & (steps > 0.0) & (steps <= self._max_gap_s)
-        if self._acc_sat is not None:
-            ok &= amax < self._acc_sat
-        if self._gyr_sat is not None:
-            ok &= gmax < self._gyr_sat
-        if self._use_mag:
-            if mag is None:
-                return 0
-            ok &= np.isfinite(mag).all(axis=1)
-        rows = np.concatenate([acc, gyr], axis=1)
-        ok[1:] &= (rows[1:] != rows[:-1]).any(axis=1)
-        if self._prev is not None and tuple(rows[0].tolist()) == self._prev:
-            ok[0] = False
-        # NaN compares False everywhere above, so non-finite values and times are not ok
-        return int(ok.argmin()) if not ok.all() else int(ok.shape[0])
+        return quats, used
 
     def _update_clean(self, out: NDArray[np.float64], t_s: NDArray[np.float64], acc: NDArray[np.float64],
                       gyr: NDArray[np.float64], mag: NDArray[np.float64] | None) -> int:
-        """`update` for samples `_clean_prefix` admitted, in one filter call, orientations into `out`; returns
+        """`update` for samples `clean_prefix` admitted, in one filter call, orientations into `out`; returns
         how many it took. During start-up (or while the bias is unknown) that stops before the sample that
         completes a still period (which may seed the bias or restart the filter) or times out the start."""
-        last_raw = (acc, gyr)  # the stuck check compares samples as they came
+        raw_acc, raw_gyr = acc, gyr  # the stuck check compares samples as they came
         m = self.mount
         if m is not None:
             acc, gyr = m.apply(acc), m.apply(gyr)
@@ -501,41 +372,9 @@ class SensorFusion:
                 return 0
             t_s, acc, gyr = t_s[:n], acc[:n], gyr[:n]
             mag = None if mag is None else mag[:n]
-        c = self._counts
-        c["samples"] += n
-        c["used"] += n
-        dts = np.diff(t_s, prepend=self._t_last)
-        self._bad_t_run = 0
-        self._t_last = float(t_s[-1])
-        self._prev = tuple(last_raw[0][n - 1].tolist() + last_raw[1][n - 1].tolist())
-        self._same_run = 0
-        self._stuck_now = False
+        dts = self.screen.take_clean(t_s, raw_acc[:n], raw_gyr[:n])
         out[:n] = self.filter.update_batch(acc, gyr, mag if self._use_mag else None, dts)
         return n
-
-    def update_batch(
-        self, t_s: ArrayLike, acc_m_s2: ArrayLike, gyr_rad_s: ArrayLike, mag_uT: ArrayLike | None = None
-    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-        """`update` over (N,) times and (N, 3) arrays; returns the orientation after each sample (N, 4)
-        and which samples reached the filter (N,) — the same numbers as calling `update` per row."""
-        t = np.asarray(t_s, dtype=np.float64)
-        acc = np.asarray(acc_m_s2, dtype=np.float64)
-        gyr = np.asarray(gyr_rad_s, dtype=np.float64)
-        n = t.shape[0]
-        if acc.shape != (n, 3) or gyr.shape != (n, 3):
-            raise ValueError(f"expected t (N,), acc and gyr (N, 3); got {t.shape}, {acc.shape}, {gyr.shape}")
-        mag = None if mag_uT is None else np.asarray(mag_uT, dtype=np.float64)
-        quat = np.empty((n, 4))
-        used = np.zeros(n, dtype=bool)
-        tl = t.tolist()
-        al = acc.tolist()
-        gl = gyr.tolist()
-        ml = mag.tolist() if mag is not None else None
-        f = self.filter
-        for i in range(n):
-            used[i] = self.update(tl[i], al[i], gl[i], None if ml is None else ml[i])
-            quat[i] = f.quat
-        return quat, used
 
     # -- outputs -------------------------------------------------------------------------------------------
     @property
@@ -549,7 +388,8 @@ class SensorFusion:
 
     @property
     def counters(self) -> dict[str, int]:
-        return dict(self._counts)
+        """`health.COUNTERS` so far (a copy)."""
+        return dict(self.screen.counts)
 
     @property
     def status(self) -> H.FusionStatus:
@@ -562,20 +402,14 @@ class SensorFusion:
 
     def _status(self, now_s: float | None) -> H.FusionStatus:
         hp = self.health
-        flags: set[str] = set()
-        ref = self._t_last
-        if ref is not None:
-            for name, seen in self._seen.items():
-                if ref - seen <= hp.flag_hold_s:
-                    flags.add(name)
-        if self._stuck_now and self._same_run >= self._stuck_n:
-            flags.add(H.STUCK)
+        flags = self.screen.flags()
+        ref = self.screen.t_last
         if self._acc_norm_off:
             flags.add(H.ACC_NORM_OFF)
         if self._no_still:
             flags.add(H.NO_STILL_START)
         if now_s is not None and (ref is None or now_s - ref > hp.stale_after_s):
-            if ref is not None or self._counts["samples"]:
+            if ref is not None or self.screen.counts["samples"]:
                 flags.add(H.STALE)
         bias = tuple(float(v) for v in self.filter.bias_rad_s)
         source = self._bias_source
@@ -583,14 +417,14 @@ class SensorFusion:
             source = "filter"
         if self._phase is H.Phase.RUNNING:
             progress = 1.0
-        elif self._blk_n and ref is not None:
-            progress = min(1.0, (ref - self._blk_t0) / hp.still_min_s)
+        elif self._blk[0] and ref is not None:
+            progress = min(1.0, (ref - self._blk[1]) / hp.still_min_s)
         else:
             progress = 0.0
         return H.FusionStatus(
             phase=self._phase,
             flags=frozenset(flags),
-            counters=dict(self._counts),
+            counters=dict(self.screen.counts),
             bias_rad_s=bias,  # type: ignore[arg-type]
             bias_source=source,
             still_progress=progress,
