@@ -6,9 +6,10 @@ from pathlib import Path
 import pytest
 
 from bodypad.errors import BodypadError
+from bodypad.files.yaml import MAX_NODES
 from bodypad.rules import ProfileError, load_profile, profile_from_text, validate_files
 from bodypad.rules import schema as S
-from bodypad.rules.loader import MAX_NODES, MAX_PROFILE_BYTES, parse_yaml
+from bodypad.rules.loader import MAX_PROFILE_BYTES, parse_yaml
 from bodypad.rules.model import AnalogRule, Control, DigitalRule, FeatureTest, Not, Output
 
 HERE = Path(__file__).parent

@@ -10,8 +10,8 @@ from bodypad.core.frames import STANDARD_GRAVITY_M_S2 as G
 from bodypad.core.jump import JumpParams, JumpTracker
 from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
 from bodypad.pipeline import Pipeline
+from bodypad.rules import profile_from_text
 from bodypad.rules.stage import RulesStage
-from bodypad.rules.validate import profile_from_text
 from bodypad.sim.scenario import read_scenario
 from bodypad.stages.features import FeaturesStage
 from bodypad.stages.fusion import FusionStage

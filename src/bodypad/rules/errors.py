@@ -34,17 +34,6 @@ class ProfileIssue:
         return f"{where}: {level}{inside}{self.message}"
 
 
-def path_text(parts: tuple[str | int, ...]) -> str:
-    """``("rules", 2, "when", "feature")`` -> ``"rules[2].when.feature"``."""
-    text = ""
-    for part in parts:
-        if isinstance(part, int):
-            text += f"[{part}]"
-        else:
-            text += f".{part}" if text else str(part)
-    return text
-
-
 def sort_issues(issues: list[ProfileIssue] | tuple[ProfileIssue, ...]) -> tuple[ProfileIssue, ...]:
     """Issues in file order (by line; issues without a line first), otherwise as found."""
     return tuple(sorted(issues, key=lambda issue: -1 if issue.line is None else issue.line))

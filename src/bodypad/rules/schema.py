@@ -1,4 +1,4 @@
-"""The profile schema, version 1: every key each part of a profile accepts, with its meaning.
+"""The profile schema, version 1: every key each part of a profile accepts, with its meaning, check and default.
 
 This is the reference the validator (`bodypad.rules.validate`) enforces and docs/profiles.md
 explains with examples (a test checks that every key here is documented there). Shape::
@@ -24,7 +24,12 @@ it was written for, so an old profile is never silently read with new meanings.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
+
+from bodypad.outputs import BACKENDS
+from bodypad.rules.checks import Boolean, Name, Number, OneOf, Text, Version
 
 #: The key at the top of every profile that states its schema version.
 VERSION_KEY = "bodypad_profile"
@@ -45,62 +50,96 @@ MOUSE_BUTTON_NAMES = ("left", "right", "middle")
 PAUSE_VALUES = (True, False, "toggle")
 #: Layer used when a profile declares none.
 DEFAULT_LAYER = "default"
+
+
 @dataclass(frozen=True, slots=True)
 class Key:
-    """One key of a mapping in a profile: its name, whether it must be present, and a one-line meaning."""
+    """One key of a mapping in a profile, after cfgv's ``Optional(key, check, default)`` (asottile/cfgv).
+
+    `help` is its one-line meaning; a `required` key that is absent is reported with `missing` (default:
+    `help`) as the reason it is needed. `check` takes the value and returns it as the profile keeps it,
+    or raises `bodypad.rules.checks.Mismatch`; `default` is the value when the key is absent (None when
+    the validator works it out, such as a profile's name from its file). A key without a check holds a
+    structure whose parts depend on each other (a condition, an action, the rules) and is checked by
+    `bodypad.rules.validate`.
+    """
 
     name: str
     help: str
     required: bool = False
+    check: Callable[[Any], Any] | None = None
+    default: Any = None
+    missing: str = ""
 
 
 def _table(*keys: Key) -> dict[str, Key]:
     return {k.name: k for k in keys}
 
 
+_TEXT = Text("text")
+_DURATION = Number("a duration in seconds (>= 0)", minimum=0.0)
+_POSITIVE_DURATION = Number("a duration in seconds (> 0)", above=0.0)
+_OUTPUT = OneOf(tuple(BACKENDS), f"an output ({', '.join(BACKENDS)})")
+
 TOP_LEVEL = _table(
-    Key(VERSION_KEY, f"schema version of the profile: {SCHEMA_VERSION}", required=True),
-    Key("name", "profile name shown in the status line and the viewer (default: the file name)"),
-    Key("description", "free text about the profile"),
+    Key(VERSION_KEY, f"schema version of the profile: {SCHEMA_VERSION}", required=True,
+        check=Version(SUPPORTED_VERSIONS),
+        missing=f"the schema version: write `{VERSION_KEY}: {SCHEMA_VERSION}` at the top"),
+    Key("name", "profile name shown in the status line and the viewer (default: the file name)",
+        check=Text("a profile name (text)")),
+    Key("description", "free text about the profile", check=_TEXT, default=""),
     Key("layers", "layer names; the first is active at start (default: one layer called default)"),
-    Key("output", "output backend for every rule (pynput, uinput, gamepad, vgamepad, log; default: the runner's)"),
+    Key("output", "output backend for every rule (pynput, uinput, gamepad, vgamepad, log; default: the runner's)",
+        check=_OUTPUT),
     Key("hotkeys", "keyboard keys that switch layer, pause/resume or recenter, as key: action"),
     Key("gestures", "learned gestures as name: model file from `bodypad learn-gesture` (relative to the profile); "
         "rules then read gesture.NAME (event) and gesture.NAME_distance (number)"),
-    Key("rules", "the list of rules, evaluated in order every tick", required=True),
+    Key("rules", "the list of rules, evaluated in order every tick", required=True, missing="the list of rules"),
 )
 
-_COMMON_RULE = (
-    Key("name", "unique name of the rule (letters, digits, _ . -)", required=True),
-    Key("description", "free text about the rule"),
+#: The keys every rule takes, digital or analog.
+COMMON_RULE = _table(
+    Key("name", "unique name of the rule (letters, digits, _ . -)", required=True, check=Name("a rule name"),
+        missing="a unique name for the rule"),
+    Key("description", "free text about the rule", check=_TEXT, default=""),
     Key("layers", "layers in which the rule is active (a name or a list; default: all)"),
-    Key("output", "output backend for this rule's events (default: the profile's output)"),
+    Key("output", "output backend for this rule's events (default: the profile's output)", check=_OUTPUT),
 )
 
 DIGITAL_RULE = _table(
-    *_COMMON_RULE,
+    *COMMON_RULE.values(),
     Key("when", "the condition (feature thresholds combined with and/or/not)", required=True),
-    Key("do", "what to send: key, mouse_button, gamepad_button, layer, pause or recenter", required=True),
+    Key("do", "what to send: key, mouse_button, gamepad_button, layer, pause or recenter", required=True,
+        missing="what the rule sends: key, mouse_button, gamepad_button, layer, pause or recenter"),
     Key("mode", "hold, tap, toggle or repeat (default: hold; tap for event features)"),
-    Key("for_s", "seconds the condition must stay true before the rule fires (min duration, debounce)"),
-    Key("release_after_s", "seconds the condition must stay false before the rule lets go (release debounce)"),
-    Key("cooldown_s", "seconds after firing during which a new activation is ignored"),
-    Key("cooldown_group", "rules with the same group name share one cooldown: one firing holds off all"),
-    Key("repeat_s", "mode repeat: seconds between strokes while the condition holds"),
-    Key("repeat_delay_s", "mode repeat: seconds from the first stroke to the second (default: repeat_s)"),
+    Key("for_s", "seconds the condition must stay true before the rule fires (min duration, debounce)",
+        check=_DURATION, default=0.0),
+    Key("release_after_s", "seconds the condition must stay false before the rule lets go (release debounce)",
+        check=_DURATION, default=0.0),
+    Key("cooldown_s", "seconds after firing during which a new activation is ignored", check=_DURATION, default=0.0),
+    Key("cooldown_group", "rules with the same group name share one cooldown: one firing holds off all",
+        check=Name("a group name")),
+    Key("repeat_s", "mode repeat: seconds between strokes while the condition holds", check=_POSITIVE_DURATION),
+    Key("repeat_delay_s", "mode repeat: seconds from the first stroke to the second (default: repeat_s)",
+        check=_POSITIVE_DURATION),
 )
 
 ANALOG_RULE = _table(
-    *_COMMON_RULE,
+    *COMMON_RULE.values(),
     Key("analog", "the input: a number feature and its response curve", required=True),
-    Key("do", "where the value goes: mouse (x or y) or gamepad_axis", required=True),
+    Key("do", "where the value goes: mouse (x or y) or gamepad_axis", required=True,
+        missing="where the value goes: mouse or gamepad_axis"),
 )
 
+_THRESHOLD = Number("a number ({unit})")
+
+#: Checks of number keys may say {unit}: the feature's unit ("value" for a feature without one).
 CONDITION = _table(
     Key("feature", "a feature name from `bodypad features`"),
-    Key("above", "number feature: true when the value is above this (feature units)"),
-    Key("below", "number feature: true when the value is below this (feature units)"),
-    Key("hysteresis", "number feature: once true, stays true until the value is this far back past the threshold"),
+    Key("above", "number feature: true when the value is above this (feature units)", check=_THRESHOLD),
+    Key("below", "number feature: true when the value is below this (feature units)", check=_THRESHOLD),
+    Key("hysteresis", "number feature: once true, stays true until the value is this far back past the threshold",
+        check=Number("a number >= 0 ({unit})", minimum=0.0), default=0.0),
     Key("and", "a list of conditions that must all be true"),
     Key("or", "a list of conditions of which at least one must be true"),
     Key("not", "a condition that must be false (not an event)"),
@@ -121,16 +160,21 @@ CONTROL_ACTIONS = ("layer", "pause", "recenter")
 
 HOTKEY_ACTION = _table(*(DIGITAL_ACTION[name] for name in CONTROL_ACTIONS))
 
+#: Checks may say {unit} (the feature's unit) and {out_unit} (px/s for the mouse, else output).
 ANALOG_INPUT = _table(
     Key("feature", "a number feature from `bodypad features`", required=True),
     Key("gain", "output per feature unit beyond the deadzone: px/s for the mouse, axis units for a gamepad",
-        required=True),
-    Key("center", "feature value that gives no output (feature units; default 0)"),
-    Key("deadzone", "half-width around center with no output (feature units; default 0)"),
-    Key("expo", "0..1: softer response near center, same at the clamp limit (default 0)"),
+        required=True, check=Number("a number ({out_unit} per {unit})")),
+    Key("center", "feature value that gives no output (feature units; default 0)", check=Number("a number ({unit})"),
+        default=0.0),
+    Key("deadzone", "half-width around center with no output (feature units; default 0)",
+        check=Number("a number >= 0 ({unit})", minimum=0.0), default=0.0),
+    Key("expo", "0..1: softer response near center, same at the clamp limit (default 0)",
+        check=Number("a number from 0 to 1", minimum=0.0, maximum=1.0), default=0.0),
     Key("clamp", "output limit: a number c for [-c, c] or [low, high] (default: the gamepad axis range)"),
-    Key("invert", "true flips the direction (default false)"),
-    Key("rate_limit", "most the output may change per second (output units per second)"),
+    Key("invert", "true flips the direction (default false)", check=Boolean(), default=False),
+    Key("rate_limit", "most the output may change per second (output units per second)",
+        check=Number("a number > 0 (output units per second)", above=0.0)),
 )
 
 ANALOG_ACTION = _table(
