@@ -73,15 +73,16 @@ def test_bad_scenarios_are_one_line_errors_naming_file_and_path(tmp_path, text, 
 
 
 def test_unreadable_and_malformed_files(tmp_path):
-    with pytest.raises(ScenarioError, match="cannot read the scenario"):
+    with pytest.raises(ScenarioError, match="missing.yaml: expected a scenario file, found no such file: give an "
+                                            "existing YAML file or a built-in name"):
         read_scenario(tmp_path / "missing.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("steps: [ {action: idle\n")
-    with pytest.raises(ScenarioError, match=r"bad.yaml, line \d+: not valid YAML"):
+    with pytest.raises(ScenarioError, match=r"bad.yaml:\d+: expected valid YAML, found a syntax error"):
         read_scenario(bad)
     evil = tmp_path / "evil.yaml"
     evil.write_text("steps: !!python/object/apply:os.system ['true']\n")
-    with pytest.raises(ScenarioError, match="not valid YAML"):  # the safe loader refuses to build objects
+    with pytest.raises(ScenarioError, match="evil.yaml:1: expected plain data .* remove it"):  # no objects built
         read_scenario(evil)
 
 

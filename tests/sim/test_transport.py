@@ -68,7 +68,7 @@ def test_scenario_file_url_and_duration_end(tmp_path):
     with pytest.raises(SourceURLError, match="goes on for ever"):
         open_source("sim://still?duration_s=end")
     path.write_text("steps:\n  - {action: fly, duration_s: 1}\n")
-    with pytest.raises(ScenarioError, match=r"moves.yaml: steps\[0\].action"):
+    with pytest.raises(ScenarioError, match=r"moves.yaml:2: steps\[0\].action"):
         open_source(f"sim://{path}")
 
 

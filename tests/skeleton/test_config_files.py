@@ -46,7 +46,7 @@ rom:
 
 
 @pytest.mark.parametrize(("text", "message"), [
-    ("sensors: [{id: 0, segment: elbow}]", "body.yaml: sensors[0].segment: expected one of chest"),
+    ("sensors: [{id: 0, segment: elbow}]", "body.yaml:1: sensors[0].segment: expected one of chest"),
     ("sensors: [{id: 0, segment: chest}, {id: 0, segment: head}]", "sensors[1].id: expected each sensor id once"),
     ("sensors: [{id: 0, segment: chest, mount: '+X+Y-Z'}]", "sensors[0].mount: bad mount"),
     ("height_m: 3", "height_m: expected a number from 0.8 to 2.5, found 3"),
@@ -58,7 +58,7 @@ rom:
     ("pelvis: sideways", "pelvis: expected one of chest, chest_heading"),
     ("sensors: [{id: 1, segment: head}]", "pelvis: expected thighs_heading or fixed"),
     ("lengths_m: {arm_m: 0.3}", "lengths_m.arm_m: expected one of trunk_m"),
-    ("sensors: [oops", "body.yaml: line 1: expected valid YAML"),
+    ("sensors: [oops", "body.yaml:1: expected valid YAML, found a syntax error"),
 ])
 def test_validation_errors_name_file_path_expected_and_found(tmp_path, text, message):
     path = tmp_path / "body.yaml"
@@ -70,7 +70,7 @@ def test_validation_errors_name_file_path_expected_and_found(tmp_path, text, mes
 
 
 def test_missing_body_file(tmp_path):
-    with pytest.raises(BodyConfigError, match="cannot read the body configuration"):
+    with pytest.raises(BodyConfigError, match="nope.yaml: expected a body configuration file, found no such file"):
         load_body_config(tmp_path / "nope.yaml")
     assert parse_body_config(None) is not None
 

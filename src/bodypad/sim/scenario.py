@@ -1,6 +1,6 @@
 """Scenarios: timed sequences of actions that blend into each other, written in YAML.
 
-A scenario file (loaded with the YAML safe loader, nothing evaluated)::
+A scenario file (loaded with the YAML safe loader, nothing evaluated; `bodypad.files.yaml`)::
 
     name: fps-demo                 # optional, defaults to the file name
     description: what it shows     # optional
@@ -19,8 +19,8 @@ cross-fade of the two actions' DOFs). The remaining keys are the action's parame
 `bodypad.sim.actions.ACTIONS`; ``bodypad.sim.scenario.describe_actions()`` lists them). After its
 last step a finite scenario holds that step's pose (a finite walk has come to a stop by then).
 
-Errors are `ScenarioError`, one line naming the file and the path inside it (``steps[2].angle_deg``),
-what was expected and what was found.
+Errors are `ScenarioError`, one line naming the file, the line and the path inside it
+(``steps[2].angle_deg``), what was expected and what was found.
 """
 
 from __future__ import annotations
@@ -32,12 +32,12 @@ from pathlib import Path
 from typing import Any, TypeGuard
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 from scipy.integrate import cumulative_trapezoid
 from scipy.interpolate import CubicSpline
 
 from bodypad.core.skeleton import BodyDimensions, Skeleton
+from bodypad.files.yaml import LineIndex, LoadedDocument, YamlFileError, load_document, parse_yaml
 from bodypad.sim.actions import ACTIONS, Action, BodySway, StepContext, _Walking
 from bodypad.sim.curves import ramp
 from bodypad.sim.errors import ScenarioError
@@ -62,6 +62,8 @@ class StepSpec:
     blend_s: float
     params: dict[str, Any]
     path: str
+    #: ``"file:line"`` of the step, for messages (a prelude's steps name the prelude).
+    where: str = ""
 
 
 @dataclass(frozen=True)
@@ -99,96 +101,89 @@ def describe_actions() -> str:
 def read_scenario(name_or_path: str | Path) -> ScenarioSpec:
     """A built-in scenario by name, or a YAML file by path, validated."""
     text_name = str(name_or_path)
-    if text_name in builtin_names():
-        source = f"{text_name} (built-in scenario)"
-        text = (resources.files("bodypad.sim") / "scenarios" / f"{text_name}.yaml").read_text(encoding="utf-8")
-        default_name = text_name
-    else:
-        path = Path(name_or_path)
-        source = str(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ScenarioError(f"{path}: cannot read the scenario ({exc.strerror or exc}); give an existing "
-                                f"YAML file or a built-in name ({', '.join(builtin_names())})") from None
-        default_name = path.stem
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f", line {mark.line + 1}" if mark is not None else ""
-        raise ScenarioError(f"{source}{where}: not valid YAML ({getattr(exc, 'problem', None) or exc}); "
-                            "fix the syntax") from None
-    return parse_scenario(data, source, default_name)
+        if text_name in builtin_names():
+            text = (resources.files("bodypad.sim") / "scenarios" / f"{text_name}.yaml").read_text(encoding="utf-8")
+            doc = parse_yaml(text, f"{text_name} (built-in scenario)", "scenario")
+            default_name = text_name
+        else:
+            doc = load_document(name_or_path, "scenario", missing_fix="give an existing YAML file or a built-in "
+                                                                      f"name ({', '.join(builtin_names())})")
+            default_name = Path(name_or_path).stem
+    except YamlFileError as exc:
+        raise ScenarioError(str(exc)) from None
+    return parse_scenario(doc.data, doc.source, default_name, doc.lines)
 
 
-def _fail(source: str, path: str, expected: str, found: Any) -> ScenarioError:
-    return ScenarioError(f"{source}: {path}: expected {expected}, found {found!r}")
+def _fail(doc: LoadedDocument, path: str, expected: str, found: Any) -> ScenarioError:
+    return ScenarioError(f"{doc.where(path)}: {path}: expected {expected}, found {found!r}")
 
 
 def _number(value: Any) -> TypeGuard[float]:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
-def parse_scenario(data: Any, source: str, default_name: str = "scenario") -> ScenarioSpec:
-    """Validate loaded YAML data into a `ScenarioSpec`; `source` names the file in errors."""
+def parse_scenario(data: Any, source: str, default_name: str = "scenario", lines: LineIndex | None = None
+                   ) -> ScenarioSpec:
+    """Validate loaded YAML data into a `ScenarioSpec`; `source` names the file in errors, `lines` their lines."""
+    doc = LoadedDocument(data, lines or LineIndex(), source)
     if not isinstance(data, dict):
-        raise _fail(source, "(top level)", "a mapping with a 'steps' list", type(data).__name__)
+        raise _fail(doc, "(top level)", "a mapping with a 'steps' list", type(data).__name__)
     for key in data:
         if key not in _TOP_KEYS:
-            raise _fail(source, str(key), f"one of the keys {', '.join(_TOP_KEYS)}", key)
+            raise _fail(doc, str(key), f"one of the keys {', '.join(_TOP_KEYS)}", key)
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name:
-        raise _fail(source, "name", "a non-empty string", name)
+        raise _fail(doc, "name", "a non-empty string", name)
     description = data.get("description", "")
     if not isinstance(description, str):
-        raise _fail(source, "description", "a string", description)
+        raise _fail(doc, "description", "a string", description)
     body_data = data.get("body", {}) or {}
     if not isinstance(body_data, dict):
-        raise _fail(source, "body", "a mapping of body lengths in metres", body_data)
+        raise _fail(doc, "body", "a mapping of body lengths in metres", body_data)
     known_body = [f.name for f in fields(BodyDimensions)]
     for key, value in body_data.items():
         if key not in known_body:
-            raise _fail(source, f"body.{key}", f"one of {', '.join(known_body)}", key)
+            raise _fail(doc, f"body.{key}", f"one of {', '.join(known_body)}", key)
         if not _number(value) or not 0.3 < value < 3.0:
-            raise _fail(source, f"body.{key}", "a length in metres between 0.3 and 3", value)
+            raise _fail(doc, f"body.{key}", "a length in metres between 0.3 and 3", value)
     body = BodyDimensions(**body_data)
     sway = data.get("sway", 1.0)
     if not _number(sway) or not 0 <= sway <= 5:
-        raise _fail(source, "sway", "a number from 0 to 5", sway)
+        raise _fail(doc, "sway", "a number from 0 to 5", sway)
     steps_data = data.get("steps")
     if not isinstance(steps_data, list) or not steps_data:
-        raise _fail(source, "steps", "a non-empty list of steps", steps_data)
+        raise _fail(doc, "steps", "a non-empty list of steps", steps_data)
     steps = []
     prelude = data.get("prelude")
     if prelude is not None:
         if prelude not in builtin_names() or prelude == default_name:
-            raise _fail(source, "prelude", f"the name of another built-in scenario ({', '.join(builtin_names())})",
+            raise _fail(doc, "prelude", f"the name of another built-in scenario ({', '.join(builtin_names())})",
                         prelude)
         steps += [s for s in read_scenario(prelude).steps if s.duration_s != math.inf]
     for i, step in enumerate(steps_data):
-        steps.append(_parse_step(step, source, f"steps[{i}]", last=i == len(steps_data) - 1))
+        steps.append(_parse_step(step, doc, f"steps[{i}]", last=i == len(steps_data) - 1))
     return ScenarioSpec(name, description, body, float(sway), tuple(steps), source)
 
 
-def _parse_step(step: Any, source: str, path: str, last: bool) -> StepSpec:
+def _parse_step(step: Any, doc: LoadedDocument, path: str, last: bool) -> StepSpec:
     if not isinstance(step, dict):
-        raise _fail(source, path, "a mapping with 'action' and 'duration_s'", step)
+        raise _fail(doc, path, "a mapping with 'action' and 'duration_s'", step)
     action = step.get("action")
-    if action not in ACTIONS:
-        raise _fail(source, f"{path}.action", f"one of {', '.join(ACTIONS)}", action)
+    if not isinstance(action, str) or action not in ACTIONS:
+        raise _fail(doc, f"{path}.action", f"one of {', '.join(ACTIONS)}", action)
     cls = ACTIONS[action]
     raw_duration = step.get("duration_s")
     duration = float(raw_duration) if _number(raw_duration) else math.nan
     if not duration > 0:  # also refuses NaN and anything not a number
-        raise _fail(source, f"{path}.duration_s", "a duration in seconds > 0 (or .inf on the last step)",
+        raise _fail(doc, f"{path}.duration_s", "a duration in seconds > 0 (or .inf on the last step)",
                     raw_duration)
     if math.isinf(duration) and (not last or action == "turn"):
-        raise _fail(source, f"{path}.duration_s", "a finite duration (only the last step may be .inf, and not a "
+        raise _fail(doc, f"{path}.duration_s", "a finite duration (only the last step may be .inf, and not a "
                     "turn)", duration)
     blend = step.get("blend_s", DEFAULT_BLEND_S)
     if not _number(blend) or not 0 <= blend <= 10:
-        raise _fail(source, f"{path}.blend_s", "a blend time in seconds from 0 to 10", blend)
+        raise _fail(doc, f"{path}.blend_s", "a blend time in seconds from 0 to 10", blend)
     params = {}
     for key, value in step.items():
         if key in _STEP_KEYS:
@@ -196,15 +191,15 @@ def _parse_step(step: Any, source: str, path: str, last: bool) -> StepSpec:
         spec = cls.PARAMS.get(key)
         if spec is None:
             allowed = ", ".join((*_STEP_KEYS, *cls.PARAMS))
-            raise _fail(source, f"{path}.{key}", f"a parameter of {action} ({allowed})", key)
+            raise _fail(doc, f"{path}.{key}", f"a parameter of {action} ({allowed})", key)
         if spec.choices:
             if value not in spec.choices:
-                raise _fail(source, f"{path}.{key}", spec.describe(), value)
+                raise _fail(doc, f"{path}.{key}", spec.describe(), value)
         elif not (_number(value) and math.isfinite(value) and spec.low is not None and spec.high is not None
                   and spec.low <= value <= spec.high):
-            raise _fail(source, f"{path}.{key}", f"{spec.describe()} ({spec.help})", value)
+            raise _fail(doc, f"{path}.{key}", f"{spec.describe()} ({spec.help})", value)
         params[key] = float(value) if _number(value) else value
-    return StepSpec(action, float(duration), float(blend), params, path)
+    return StepSpec(action, float(duration), float(blend), params, path, doc.where(f"{path}.duration_s"))
 
 
 class ScenarioMotion:
@@ -226,8 +221,8 @@ class ScenarioMotion:
             action = ACTIONS[step.action](ctx, step.params)
             need = action.min_duration_s()
             if step.duration_s + 1e-9 < need:
-                raise ScenarioError(f"{spec.source}: {step.path}.duration_s: {step.action} needs at least "
-                                    f"{need:.2f} s here (its blend-in included), found {step.duration_s:g}; "
+                raise ScenarioError(f"{step.where or spec.source}: {step.path}.duration_s: {step.action} needs at "
+                                    f"least {need:.2f} s here (its blend-in included), found {step.duration_s:g}; "
                                     "make the step longer or the blend shorter")
             self.actions.append(action)
         last = len(spec.steps) - 1
