@@ -4,9 +4,10 @@ import re
 from pathlib import Path
 
 import pytest
+import yaml
 
 from bodypad.errors import BodypadError
-from bodypad.files.yaml import MAX_NODES
+from bodypad.files.yaml import MAX_NODES, path_text
 from bodypad.rules import ProfileError, load_profile, profile_from_text, validate_files
 from bodypad.rules import schema as S
 from bodypad.rules.loader import MAX_PROFILE_BYTES, parse_yaml
@@ -309,3 +310,43 @@ def test_schema_is_versioned_and_every_key_is_documented():
     for keys in S.ALL_TABLES.values():
         for key in keys:
             assert re.search(rf"(^|[\s{{,-]){re.escape(key)}:", examples, flags=re.M), f"no example of {key!r}"
+
+
+def _two_rules():
+    return {S.VERSION_KEY: 1, "rules": [
+        {"name": "a", "when": {"feature": "torso.lean_roll_deg", "above": 5}, "do": {"key": "w"}},
+        {"name": "b", "analog": {"feature": "torso.lean_roll_deg", "gain": 2}, "do": {"mouse": "x"}}]}
+
+
+def test_keys_left_out_take_the_schema_defaults():
+    profile = profile_from_text(yaml.safe_dump(_two_rules()), "p.yaml")
+    digital, analog = profile.rules
+    assert profile.description == S.TOP_LEVEL["description"].default
+    for name in ("description", "for_s", "release_after_s", "cooldown_s", "cooldown_group", "repeat_s",
+                 "repeat_delay_s"):
+        assert getattr(digital, name) == S.DIGITAL_RULE[name].default, name
+    assert digital.when.hysteresis == S.CONDITION["hysteresis"].default
+    for name in ("center", "deadzone", "expo", "invert"):
+        assert getattr(analog.curve, name) == S.ANALOG_INPUT[name].default, name
+    assert analog.rate_limit is S.ANALOG_INPUT["rate_limit"].default is None
+
+
+# where each table's mapping is in _two_rules()
+_WHERE = {"profile": (), "digital rule": ("rules", 0), "analog rule": ("rules", 1), "condition": ("rules", 0, "when"),
+          "analog input": ("rules", 1, "analog")}
+
+
+_CHECKED = [(table, key) for table in _WHERE for key, spec in S.ALL_TABLES[table].items() if spec.check is not None]
+
+
+@pytest.mark.parametrize(("table", "key"), _CHECKED, ids=[f"{table}: {key}" for table, key in _CHECKED])
+def test_every_checked_key_refuses_a_wrong_value_at_its_path(table, key):
+    data = _two_rules()
+    mapping = data
+    for part in _WHERE[table]:
+        mapping = mapping[part]
+    mapping[key] = ["not", "this"]
+    lines = messages(yaml.safe_dump(data, default_flow_style=False))
+    path = path_text((*_WHERE[table], key))
+    wrong = [line for line in lines if f": {path}: expected " in line]
+    assert wrong and wrong[0].endswith("found a list"), lines  # repeat keys also break the mode's rule

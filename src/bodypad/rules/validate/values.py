@@ -105,7 +105,8 @@ class Report:
             return check(value)
         except Mismatch as exc:
             hint = f" ({exc.hint})" if exc.hint else ""
-            raise self.fail(path, f"expected {exc.expected.format(**fields)}, found {found(value)}{hint}") from None
+            expected = exc.expected.format(**fields) if fields else exc.expected
+            raise self.fail(path, f"expected {expected}, found {found(value)}{hint}") from None
 
     def value(self, mapping: Mapping[Any, Any], key: Key, path: PathParts, **fields: str) -> Any:
         """The checked value of `key` in the mapping at `path`, or its default; `Invalid` when reported."""
