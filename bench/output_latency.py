@@ -40,6 +40,7 @@ from bodypad.events import Press, Release, SetAxis  # noqa: E402
 from bodypad.outputs import OutputStage, create_backend  # noqa: E402
 from bodypad.pipeline.values import FeatureTick  # noqa: E402
 from bodypad.rules import RulesStage, make_frame, profile_from_text  # noqa: E402
+from bodypad.rules.frame import as_frame  # noqa: E402
 
 #: The one-rule profiles of ``rule_to_return``: a key for keyboard and mouse backends, an axis for the gamepad.
 RULE_PROFILES = {
@@ -104,7 +105,8 @@ def bench_rule(name: str, n: int) -> dict[str, float]:
     text, feature, values = RULE_PROFILES["axis" if name == "gamepad" else "key"]
     rules = RulesStage(profile_from_text(text, "<bench>"))
     stage = OutputStage(create_backend(name, **backend_options(name)), stall_release_s=None)
-    ticks = [FeatureTick(0.0, make_frame({feature: value})) for value in values]
+    # frames in the engine's layout, as the features stage hands them on (a plain mapping is read by name)
+    ticks = [FeatureTick(0.0, as_frame(make_frame({feature: value}), rules.engine.layout)) for value in values]
     count = [0]
 
     def one_tick(tick: FeatureTick) -> None:

@@ -172,6 +172,8 @@ def test_profile_run_taps_on_learned_gesture(tmp_path, model_file):
             pass
 
     log = Log()
+    by_name = {stage.name: stage for stage in stages}
+    assert by_name["features"].layout is by_name["rules"].engine.layout  # the rules read the frame by slot
     stages.insert(len(stages) - 1, log)
     summary = Pipeline(source, stages).run().as_dict()
     taps = [e.t_s for e in log.events if isinstance(e, Press | Tap) and e.target == "f5"]

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from bodypad.core.feature_catalog import BOOL, EVENT, FEATURES, NUMBER
+from bodypad.core.feature_catalog import BOOL, EVENT, FEATURES, NUMBER, Feature
+from bodypad.core.feature_frame import CATALOGUE
 from bodypad.core.features import FeatureParams, compute_features, initial_state, recenter
 from bodypad.core.quat import multiply
 from tests.features.helpers import SKELETON, X, Y, Z, make_pose, rot, standing_gait
@@ -34,6 +35,20 @@ def test_every_catalogue_feature_is_computed_with_a_value_of_its_kind():
         else:
             assert spec.kind == EVENT and isinstance(value, int) and not isinstance(value, bool), name
         assert frame[name].fresh, name
+
+
+def test_the_frame_is_two_lists_in_catalogue_order_that_read_by_name_too():
+    frame, _ = compute_features(make_pose(fresh={"right_forearm": False}))  # and no gait state
+    assert frame.layout is CATALOGUE and len(frame.slot_values) == len(frame.slot_fresh) == len(FEATURES)
+    assert list(frame) == list(FEATURES)
+    for slot, name in enumerate(FEATURES):
+        assert frame[name] == Feature(frame.slot_values[slot], frame.slot_fresh[slot]) == frame.get(name)
+    assert frame.stale() == [name for name in FEATURES if not frame[name].fresh]
+    assert "right_hand.raised" in frame.stale() and "left_hand.raised" not in frame.stale()
+    assert frame.get("gesture.wave") is None and "gesture.wave" not in frame
+    # no gait state: nothing happening, and stale
+    assert frame["left_leg.step"] == (0, False) and frame["gait.walking"] == (False, False)
+    assert frame["gait.cadence_steps_min"] == (0.0, False) and frame["body.airborne"] == (False, False)
 
 
 def test_the_n_pose_is_all_zero():

@@ -130,7 +130,7 @@ rules:
     assert eng.update(f(0.5, 8.0), 0.2) == []  # the rules see the frame as given: the neutral is upstream
 
 
-def test_release_all_and_device_routing():
+def test_release_all_releases_every_device():
     eng = Engine(profile_from_text("""\
 bodypad_profile: 1
 rules:
@@ -147,17 +147,10 @@ rules:
     events = eng.update(make_frame({**values, "gait.walking": True, "right_hand.raised": True,
                                     "left_hand.raised": True}), 0.1)
     assert events == [Press("w", 0.1), Press("mouse_left", 0.1), Press("a", 0.1), MouseMove(10.0, 0.0, 0.1)]
-    assert eng.split_by_device(events + [Neutral(("w", "mouse_left", "left_y"), "x", 0.2)]) == {
-        "keyboard": [Press("w", 0.1), Neutral(("w",), "x", 0.2)],
-        "mouse": [Press("mouse_left", 0.1), MouseMove(10.0, 0.0, 0.1), Neutral(("mouse_left",), "x", 0.2)],
-        "gamepad": [Press("a", 0.1), Neutral(("left_y",), "x", 0.2)],
-    }
-    assert eng.device_for("left_y") == "gamepad" and eng.device_for("nothing") is None
     assert sorted(eng.held) == ["a", "left_y", "mouse_left", "w"]
     stop = eng.release_all(0.3, "stopped")
-    assert stop == [Neutral(None, "stopped", 0.3)]
+    assert stop == [Neutral(None, "stopped", 0.3)] and stop[0].output is None  # every backend
     assert eng.held == []
-    assert eng.split_by_device(stop) == {d: stop for d in ("gamepad", "keyboard", "mouse")}
     assert all(not r["held"] and not r["armed"] for r in eng.state()["rules"])
 
 
@@ -237,7 +230,7 @@ def test_flight_profile_drives_the_axes_and_centres_them_when_stale():
     assert eng.held == []
 
 
-def test_events_split_by_output_backend():
+def test_events_carry_the_output_their_rule_names():
     eng = Engine(profile_from_text("""\
 bodypad_profile: 1
 rules:
@@ -251,12 +244,7 @@ rules:
     events = eng.update(make_frame({**values, "gait.walking": True}), 0.1)
     assert first == [SetAxis("left_y", 0.1, 0.0)]
     assert events == [Press("w", 0.1), MouseMove(10.0, 0.0, 0.1)]
-    stop = eng.release_all(0.2)
-    assert eng.split_by_output(first + events + stop, "pynput") == {
-        "gamepad": [SetAxis("left_y", 0.1, 0.0), stop[0]],
-        "pynput": [Press("w", 0.1), stop[0]],
-        "uinput": [MouseMove(10.0, 0.0, 0.1), stop[0]],
-    }
-    assert eng.split_by_output(events, {"keyboard": "log", "mouse": "log", "gamepad": "vgamepad"}) == {
-        "gamepad": [], "log": [Press("w", 0.1)], "uinput": [MouseMove(10.0, 0.0, 0.1)]}
-    assert eng.output_for("w", "pynput") == "pynput" and eng.output_for("left_y", "pynput") == "gamepad"
+    assert [e.output for e in first + events] == ["gamepad", None, "uinput"]  # None: the run's default output
+    stale = eng.update(make_frame({**values, "gait.walking": True}, stale=["torso.lean_pitch_deg"]), 0.2)
+    assert stale == [MouseMove(10.0, 0.0, 0.2), Neutral(("left_y",), "rule 'pitch': stale torso.lean_pitch_deg", 0.2)]
+    assert [e.output for e in stale] == ["uinput", "gamepad"]  # a rule's release goes where its input went

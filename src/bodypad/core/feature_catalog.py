@@ -30,7 +30,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 NUMBER = "number"
 BOOL = "bool"
@@ -39,14 +39,11 @@ KINDS = (NUMBER, BOOL, EVENT)
 
 
 class Feature(NamedTuple):
-    """One feature's value this tick and whether it is trustworthy (see `bodypad.rules.frame`)."""
+    """One feature's value this tick and whether it is trustworthy (see `bodypad.rules.frame`); a tick's
+    features together are a `bodypad.core.feature_frame.FeatureFrame`."""
 
     value: float | int | bool
     fresh: bool = True
-
-
-#: One tick's features, name -> `Feature` (or any ``(value, fresh)`` pair): the rule engine's input.
-FeatureFrame = Mapping[str, Feature | tuple[Any, bool]]
 
 #: Feature names of a learned gesture NAME declared under a profile's ``gestures``: an event when it is
 #: recognised, and a number, its distance to the nearest example in units of its rejection threshold.

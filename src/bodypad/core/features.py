@@ -1,8 +1,8 @@
 """Posture features: every feature of `bodypad.core.feature_catalog`, computed from one `Pose`.
 
-`compute_features(pose, state, params)` returns this tick's frame (feature name ->
-`Feature(value, fresh)`, exactly the catalogue's names) and the state to pass on the next tick
-(the previous hand positions for the swipe velocity, swipe strokes, the raised-hand hysteresis).
+`compute_features(pose, state, params)` returns this tick's frame (a `bodypad.core.feature_frame.FeatureFrame`
+of the catalogue's features, filled slot by slot) and the state to pass on the next tick (the
+previous hand positions for the swipe velocity, swipe strokes, the raised-hand hysteresis).
 Pure: no clock, no I/O; time comes from `Pose.t_s` (seconds, source clock).
 
 Frames and signs (DESIGN.md "Conventions", catalogue docstring): world z up; the body's heading
@@ -53,7 +53,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from bodypad.core.feature_catalog import Feature
+from bodypad.core.feature_frame import CATALOGUE, FeatureFrame
 from bodypad.core.pose import Pose
 from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
 
@@ -61,6 +61,8 @@ SIDES = ("left", "right")
 
 _J = JOINT_INDEX
 _S = SEGMENT_INDEX
+#: Feature name -> slot in the frame (`bodypad.core.feature_frame.CATALOGUE`).
+_SLOT = CATALOGUE.index
 #: Segments without a sensor of their own that move rigidly with another (skeleton module docstring).
 _RIGID_WITH = {"left_clavicle": "chest", "right_clavicle": "chest"}
 
@@ -73,21 +75,21 @@ def _fresh_index(segment: str) -> int:
     return _S[_RIGID_WITH.get(segment, segment)]
 
 
-class _HandNames(NamedTuple):
-    """The names of one hand's features (``left_hand.raised`` ...), in catalogue order."""
+class _HandSlots(NamedTuple):
+    """The frame slots of one hand's features (``left_hand.raised`` ...)."""
 
-    height_above_head_m: str
-    height_above_shoulder_m: str
-    raised: str
-    elevation_deg: str
-    forward_reach_m: str
-    swipe_velocity_m_s: str
-    swipe_left: str
-    swipe_right: str
+    height_above_head_m: int
+    height_above_shoulder_m: int
+    raised: int
+    elevation_deg: int
+    forward_reach_m: int
+    swipe_velocity_m_s: int
+    swipe_left: int
+    swipe_right: int
 
 
 class _Side(NamedTuple):
-    """What the features of one side read: segment indices (for freshness), joint indices, feature names."""
+    """What the features of one side read: segment indices (for freshness), joint indices; their frame slots."""
 
     clavicle: int
     upper_arm: int
@@ -100,9 +102,9 @@ class _Side(NamedTuple):
     hip: int
     knee: int
     ankle: int
-    hand: _HandNames
-    step: str
-    stance: str
+    hand: _HandSlots
+    step: int
+    stance: int
 
 
 def _side(side: str) -> _Side:
@@ -116,8 +118,8 @@ def _side(side: str) -> _Side:
     return _Side(
         seg("clavicle"), seg("upper_arm"), seg("forearm"), seg("thigh"), seg("shin"),
         joint("shoulder"), joint("elbow"), joint("wrist"), joint("hip"), joint("knee"), joint("ankle"),
-        _HandNames(*(f"{h}.{f}" for f in _HandNames._fields)),
-        f"{side}_leg.step", f"{side}_leg.stance")
+        _HandSlots(*(_SLOT[f"{h}.{f}"] for f in _HandSlots._fields)),
+        _SLOT[f"{side}_leg.step"], _SLOT[f"{side}_leg.stance"])
 
 
 #: Index lookups done once: compute_features runs every tick.
@@ -126,6 +128,13 @@ _CHEST, _HEAD = _fresh_index("chest"), _fresh_index("head")
 _PELVIS = (_fresh_index("left_pelvis"), _fresh_index("right_pelvis"))
 _THIGHS = (_LEFT.thigh, _RIGHT.thigh)
 _J_CHEST, _J_HEAD = _J["chest"], _J["head"]
+_LEAN_ROLL, _LEAN_PITCH, _TWIST, _TURN_RATE = (
+    _SLOT[f"torso.{f}"] for f in ("lean_roll_deg", "lean_pitch_deg", "twist_deg", "turn_rate_deg_s"))
+_HEAD_YAW, _HEAD_PITCH, _HEAD_ROLL = (_SLOT[f"head.{f}"] for f in ("yaw_deg", "pitch_deg", "roll_deg"))
+_HANDS_DISTANCE = _SLOT["hands.distance_m"]
+_WALKING, _CADENCE = _SLOT["gait.walking"], _SLOT["gait.cadence_steps_min"]
+_CROUCH, _AIRBORNE = _SLOT["body.crouch_deg"], _SLOT["body.airborne"]
+_N_SLOTS = len(CATALOGUE)
 _DOWN = (0.0, 0.0, -1.0)
 
 
@@ -327,13 +336,8 @@ def _mean_heading_deg(quats: Sequence[Vector], indices: Iterable[int]) -> float:
 
 
 # --------------------------------------------------------------------------------------- features
-#: ``_tuple_new(Feature, (value, fresh))`` is what ``Feature(value, fresh)`` runs, without the call
-#: of the named tuple's Python-level ``__new__`` (a frame holds some 35 of them, every tick).
-_tuple_new = tuple.__new__
-
-
 def compute_features(pose: Pose, state: FeatureState | None = None,
-                     params: FeatureParams | None = None) -> tuple[dict[str, Feature], FeatureState]:
+                     params: FeatureParams | None = None) -> tuple[FeatureFrame, FeatureState]:
     """Every catalogue feature for `pose`, and the state for the next tick (module docstring)."""
     state = state if state is not None else FeatureState()
     p = params if params is not None else FeatureParams()
@@ -345,6 +349,9 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
     quat: list[list[float]] = np.asarray(pose.segment_quat, dtype=np.float64).tolist()
     joint: list[list[float]] = np.asarray(pose.joint_m, dtype=np.float64).tolist()
     n = state.neutral
+    # the frame, slot by slot: every slot is written below
+    values: list[float | int | bool] = [0.0] * _N_SLOTS
+    fresh: list[bool] = [False] * _N_SLOTS
 
     # torso ---------------------------------------------------------------------------------
     chest_ok = ok[_CHEST]
@@ -358,20 +365,17 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
     pelvis_heading = _mean_heading_deg(quat, pelvis_from)
     twist = wrap_deg(chest_heading - pelvis_heading)
     rate_z = np.asarray(pose.segment_rate_rad_s, dtype=np.float64).item(_CHEST, 2)
+    values[_LEAN_ROLL], fresh[_LEAN_ROLL] = roll - n.lean_roll_deg, chest_ok
+    values[_LEAN_PITCH], fresh[_LEAN_PITCH] = pitch - n.lean_pitch_deg, chest_ok
+    values[_TWIST], fresh[_TWIST] = wrap_deg(twist - n.twist_deg), twist_ok
+    values[_TURN_RATE], fresh[_TURN_RATE] = math.degrees(rate_z), chest_ok
 
     # head ----------------------------------------------------------------------------------
     head_ok = ok[_HEAD] and chest_ok
     yaw, hpitch, hroll = zyx_deg(_relative(quat[_CHEST], quat[_HEAD]))
-
-    out: dict[str, Feature] = {  # filled in catalogue order
-        "torso.lean_roll_deg": _tuple_new(Feature, (roll - n.lean_roll_deg, chest_ok)),
-        "torso.lean_pitch_deg": _tuple_new(Feature, (pitch - n.lean_pitch_deg, chest_ok)),
-        "torso.twist_deg": _tuple_new(Feature, (wrap_deg(twist - n.twist_deg), twist_ok)),
-        "torso.turn_rate_deg_s": _tuple_new(Feature, (math.degrees(rate_z), chest_ok)),
-        "head.yaw_deg": _tuple_new(Feature, (wrap_deg(yaw - n.head_yaw_deg), head_ok)),
-        "head.pitch_deg": _tuple_new(Feature, (hpitch - n.head_pitch_deg, head_ok)),
-        "head.roll_deg": _tuple_new(Feature, (wrap_deg(hroll - n.head_roll_deg), head_ok)),
-    }
+    values[_HEAD_YAW], fresh[_HEAD_YAW] = wrap_deg(yaw - n.head_yaw_deg), head_ok
+    values[_HEAD_PITCH], fresh[_HEAD_PITCH] = hpitch - n.head_pitch_deg, head_ok
+    values[_HEAD_ROLL], fresh[_HEAD_ROLL] = wrap_deg(hroll - n.head_roll_deg), head_ok
 
     # hands ---------------------------------------------------------------------------------
     t_s = pose.t_s
@@ -392,49 +396,49 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
                                                raised if above_ok else prev.raised)
         hands.append(hand)
         elevation = _angle_deg((elbow[0] - shoulder[0], elbow[1] - shoulder[1], elbow[2] - shoulder[2]), _DOWN)
-        names = s.hand
-        out[names.height_above_head_m] = _tuple_new(Feature, (above_head, above_ok))
-        out[names.height_above_shoulder_m] = _tuple_new(Feature, (height, arm_ok))
-        out[names.raised] = _tuple_new(Feature, (raised, above_ok))
-        out[names.elevation_deg] = _tuple_new(Feature, (elevation, arm_ok))
-        out[names.forward_reach_m] = _tuple_new(Feature, (reach, arm_ok))
-        out[names.swipe_velocity_m_s] = _tuple_new(Feature, (hand.velocity_m_s, arm_ok))
-        out[names.swipe_left] = _tuple_new(Feature, (count_left, arm_ok))
-        out[names.swipe_right] = _tuple_new(Feature, (count_right, arm_ok))
+        slots = s.hand
+        values[slots.height_above_head_m], fresh[slots.height_above_head_m] = above_head, above_ok
+        values[slots.height_above_shoulder_m], fresh[slots.height_above_shoulder_m] = height, arm_ok
+        values[slots.raised], fresh[slots.raised] = raised, above_ok
+        values[slots.elevation_deg], fresh[slots.elevation_deg] = elevation, arm_ok
+        values[slots.forward_reach_m], fresh[slots.forward_reach_m] = reach, arm_ok
+        values[slots.swipe_velocity_m_s], fresh[slots.swipe_velocity_m_s] = hand.velocity_m_s, arm_ok
+        values[slots.swipe_left], fresh[slots.swipe_left] = count_left, arm_ok
+        values[slots.swipe_right], fresh[slots.swipe_right] = count_right, arm_ok
     both_arms = (chest_ok and ok[_LEFT.upper_arm] and ok[_LEFT.forearm]
                  and ok[_RIGHT.upper_arm] and ok[_RIGHT.forearm])
     distance = _norm(_diff(joint[_LEFT.wrist], joint[_RIGHT.wrist]))
-    out["hands.distance_m"] = _tuple_new(Feature, (distance, both_arms))
+    values[_HANDS_DISTANCE], fresh[_HANDS_DISTANCE] = distance, both_arms
 
     # legs and gait -------------------------------------------------------------------------
     gait = pose.gait
     legs_ok = ok[_LEFT.thigh] and ok[_LEFT.shin] and ok[_RIGHT.thigh] and ok[_RIGHT.shin]
-    if gait is None:
+    if gait is None:  # every gait feature stale: no step, no stance, not walking
         for s in (_LEFT, _RIGHT):
-            out[s.step] = _tuple_new(Feature, (0, False))
-            out[s.stance] = _tuple_new(Feature, (False, False))
-        out["gait.walking"] = _tuple_new(Feature, (False, False))
-        out["gait.cadence_steps_min"] = _tuple_new(Feature, (0.0, False))
+            values[s.step] = 0
+            values[s.stance] = False
+        values[_WALKING] = False
+        values[_CADENCE] = 0.0
         gait_ok = False
     else:
         # Steps from foot or trunk sensors (`GaitState.source`) are as good as those sensors' data.
         by_sensors = gait.source != "legs"
         for s, leg in ((_LEFT, gait.left), (_RIGHT, gait.right)):
             leg_ok = gait.sensors_fresh if by_sensors else ok[s.thigh] and ok[s.shin]
-            out[s.step] = _tuple_new(Feature, (len(leg.heel_strikes_s), leg_ok))
-            out[s.stance] = _tuple_new(Feature, (leg.phase == "stance", leg_ok))
+            values[s.step], fresh[s.step] = len(leg.heel_strikes_s), leg_ok
+            values[s.stance], fresh[s.stance] = leg.phase == "stance", leg_ok
         gait_ok = gait.sensors_fresh if by_sensors else legs_ok
-        out["gait.walking"] = _tuple_new(Feature, (bool(gait.walking), gait_ok))
+        values[_WALKING], fresh[_WALKING] = bool(gait.walking), gait_ok
         cadence = float(gait.cadence_steps_min)
-        out["gait.cadence_steps_min"] = _tuple_new(Feature, (cadence if math.isfinite(cadence) else 0.0, gait_ok))
+        values[_CADENCE], fresh[_CADENCE] = cadence if math.isfinite(cadence) else 0.0, gait_ok
     crouch = min(_bend_deg(joint[_LEFT.hip], joint[_LEFT.knee], joint[_LEFT.ankle]),
                  _bend_deg(joint[_RIGHT.hip], joint[_RIGHT.knee], joint[_RIGHT.ankle]))
-    out["body.crouch_deg"] = _tuple_new(Feature, (crouch, legs_ok))
+    values[_CROUCH], fresh[_CROUCH] = crouch, legs_ok
     airborne = gait is not None and gait.left.phase == "swing" and gait.right.phase == "swing"
-    out["body.airborne"] = _tuple_new(Feature, (airborne, gait_ok))
+    values[_AIRBORNE], fresh[_AIRBORNE] = airborne, gait_ok
 
     absolute = NeutralPosture(roll, pitch, twist, yaw, hpitch, hroll)
-    return out, FeatureState(t_s, n, absolute, hands[0], hands[1])
+    return FeatureFrame(CATALOGUE, values, fresh), FeatureState(t_s, n, absolute, hands[0], hands[1])
 
 
 def _swipe(prev: HandState, lateral_m: float, height_m: float, reach_m: float, ok: bool, t_s: float,

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from bodypad.core.feature_frame import FeatureFrame, FrameLayout, gesture_feature_names
 from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
 from bodypad.errors import AnalysisError
 from bodypad.files.npz import read_npz
@@ -306,18 +307,12 @@ class GestureDetector:
         return Detection(name, t_s, d)
 
 
-def gesture_feature_names(name: str) -> tuple[str, str]:
-    """The feature names of learned gesture `name` in a profile: its event and its distance number."""
-    from bodypad.core.feature_catalog import GESTURE_DISTANCE_SUFFIX, GESTURE_PREFIX
-
-    return f"{GESTURE_PREFIX}{name}", f"{GESTURE_PREFIX}{name}{GESTURE_DISTANCE_SUFFIX}"
-
-
 class GestureFeatures:
-    """Learned-gesture features for the features stage: `update(pose)` -> {feature name: Feature}.
+    """Learned-gesture features for the features stage: `update(pose)` -> a `FeatureFrame` of `layout`.
 
     `gestures` maps a gesture name to its model file (a profile's ``gestures``). Gestures from one
-    file share one detector (they compete: a window goes to the nearest gesture). Per gesture NAME:
+    file share one detector (they compete: a window goes to the nearest gesture). Per gesture NAME,
+    in the order of `gestures` (`bodypad.core.feature_frame.gesture_layout`):
 
     - ``gesture.NAME`` (event): 1 on the tick the gesture is recognised, else 0;
     - ``gesture.NAME_distance`` (number, no unit): the last window's DTW distance to NAME's nearest
@@ -341,6 +336,11 @@ class GestureFeatures:
                 raise AnalysisError(f"{path}: has no gesture {missing[0]!r} (it has {', '.join(model.examples)}); "
                                     "name one of those or add examples with `bodypad learn-gesture`")
             self._detectors.append((GestureDetector(model, hop), names))
+        #: The gesture names, in the order of `gestures`.
+        self.names = tuple(gestures)
+        #: The frame slots this fills: event and distance of each gesture, in that order.
+        self.layout = FrameLayout(name for gesture in self.names for name in gesture_feature_names(gesture))
+        self._slots = {g: tuple(self.layout.index[name] for name in gesture_feature_names(g)) for g in gestures}
         rates = {d.model.rate_hz for d, _ in self._detectors}
         if len(rates) > 1:
             raise AnalysisError(f"the gesture models were learned at different rates ({', '.join(map(str, rates))} "
@@ -366,10 +366,8 @@ class GestureFeatures:
             detector.reset()
         self._prev = self._next_t = None
 
-    def update(self, pose: Any) -> dict[str, Any]:
+    def update(self, pose: Any) -> FeatureFrame:
         """This tick's gesture features for `pose` (a `bodypad.core.pose.Pose`)."""
-        from bodypad.core.feature_catalog import Feature
-
         started = time.perf_counter()
         t_s = float(pose.t_s)
         feats = self._trusted(pose)
@@ -394,16 +392,17 @@ class GestureFeatures:
                         hits.add(hit.name)
                         self.detections += 1
             self._prev = (t_s, feats)
-        out: dict[str, Any] = {}
+        values: list[float | int | bool] = [0] * len(self.layout)
+        fresh = [False] * len(self.layout)
         for detector, names in self._detectors:
             ok = feats is not None and detector.full and bool(detector.distances)
             for name in names:
-                event, distance = gesture_feature_names(name)
+                event, distance = self._slots[name]
                 ratio = detector.distances.get(name, np.inf) / detector.model.thresholds[name]
-                out[event] = Feature(int(name in hits), ok)
-                out[distance] = Feature(float(ratio) if ok else 0.0, ok)
+                values[event], fresh[event] = int(name in hits), ok
+                values[distance], fresh[distance] = float(ratio) if ok else 0.0, ok
         self._ms.append((time.perf_counter() - started) * 1000.0)
-        return out
+        return FeatureFrame(self.layout, values, fresh)
 
     def _due(self, t_s: float, feats: Array) -> list[Array]:
         """Frames on the model's time grid up to `t_s`, interpolated between the previous pose and this one."""

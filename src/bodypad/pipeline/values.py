@@ -14,7 +14,7 @@ from typing import Any, NamedTuple, Never, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
-from bodypad.core.feature_catalog import FeatureFrame
+from bodypad.core.feature_frame import FeaturesByName
 from bodypad.pipeline.sensors import SensorTable
 from bodypad.protocol import Decoded, Packet
 from bodypad.protocol.chunk import Chunk
@@ -94,10 +94,11 @@ class Orientations:
 
 
 class FeatureTick(NamedTuple):
-    """What the features stage hands the rules stage each tick: source time and the feature frame."""
+    """What the features stage hands the rules stage each tick: source time and the features, a
+    `bodypad.core.feature_frame.FeatureFrame` (the rules also take any other mapping by name)."""
 
     t_s: float
-    features: FeatureFrame
+    features: FeaturesByName
 
 
 In = TypeVar("In", contravariant=True)

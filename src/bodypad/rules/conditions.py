@@ -4,26 +4,33 @@ A number threshold latches: ``above: 10, hysteresis: 3`` turns true when the val
 and stays true until it falls to 7 or below; ``below`` mirrors it; both together describe a band
 that widens by the hysteresis on each side once true. Every leaf is evaluated every tick (no
 short-circuit), so a latch inside ``and``/``or``/``not`` always follows its feature.
+
+Features are read by slot: a condition is compiled with each feature's slot in the run's frame
+layout (`bodypad.core.feature_frame`) and evaluated on the frame's values.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from bodypad.rules.model import AllOf, AnyOf, Condition, FeatureTest, Not
 
+#: A frame's values, by slot (`bodypad.core.feature_frame.FeatureFrame.slot_values`).
+Values = Sequence[Any]
+
 
 class _Leaf:
-    __slots__ = ("test", "latched")
+    __slots__ = ("latched", "slot", "test")
 
-    def __init__(self, test: FeatureTest) -> None:
+    def __init__(self, test: FeatureTest, slot: int) -> None:
         self.test = test
+        self.slot = slot
         self.latched = False
 
-    def evaluate(self, values: Mapping[str, Any]) -> bool:
+    def evaluate(self, values: Values) -> bool:
         test = self.test
-        value = values[test.feature]
+        value = values[self.slot]
         if test.kind != "number":
             return bool(value)
         margin = test.hysteresis if self.latched else 0.0
@@ -36,37 +43,36 @@ class _Leaf:
         return on
 
 
-def _both(first: Callable[[Mapping[str, Any]], bool],
-          second: Callable[[Mapping[str, Any]], bool]) -> Callable[[Mapping[str, Any]], bool]:
+def _both(first: Callable[[Values], bool], second: Callable[[Values], bool]) -> Callable[[Values], bool]:
     return lambda values: first(values) & second(values)
 
 
-def _either(first: Callable[[Mapping[str, Any]], bool],
-            second: Callable[[Mapping[str, Any]], bool]) -> Callable[[Mapping[str, Any]], bool]:
+def _either(first: Callable[[Values], bool], second: Callable[[Values], bool]) -> Callable[[Values], bool]:
     return lambda values: first(values) | second(values)
 
 
 class CompiledCondition:
     """A condition ready to run: ``evaluate(values) -> bool``; `reset()` clears every latch.
 
-    `values` maps each feature name the condition reads to its value (already read by kind:
-    float, bool, or an event count).
+    `slots` gives each feature name the condition reads its slot in `values`, a frame's values (float
+    for a number, bool, or an event count; usable: the caller checked).
     """
 
-    def __init__(self, condition: Condition) -> None:
+    def __init__(self, condition: Condition, slots: Mapping[str, int]) -> None:
         self.condition = condition
+        self._slots = slots
         self._leaves: list[_Leaf] = []
         #: ``evaluate(values) -> bool``: the whole tree as one function.
-        self.evaluate: Callable[[Mapping[str, Any]], bool] = self._build(condition)
+        self.evaluate: Callable[[Values], bool] = self._build(condition)
 
-    def _build(self, c: Condition) -> Callable[[Mapping[str, Any]], bool]:
+    def _build(self, c: Condition) -> Callable[[Values], bool]:
         """The tree as nested functions, built once (walking the tree each tick costs more)."""
         if isinstance(c, FeatureTest):
-            leaf = _Leaf(c)
+            slot = self._slots[c.feature]
+            leaf = _Leaf(c, slot)
             self._leaves.append(leaf)
             if c.kind != "number":  # no latch: true when the value is
-                feature = c.feature
-                return lambda values: bool(values[feature])
+                return lambda values: bool(values[slot])
             return leaf.evaluate
         if isinstance(c, Not):
             item = self._build(c.item)

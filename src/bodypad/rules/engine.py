@@ -19,19 +19,25 @@ the handlers (`bodypad.rules.handlers`) the engine owns:
 - routing: each event carries the output its rule names (`InputEvent.output`, `rule_output`), None
   for the run's default output.
 
+The rules read the frame by slot: the engine compiles them against `layout`, the catalogue followed
+by the profile's learned gestures (`bodypad.core.feature_frame.gesture_layout`, the features stage's
+layout for the same profile), and each tick checks once which features its rules read are stale.
+A frame of another layout, or any mapping by name, is put into `layout` first
+(`bodypad.rules.frame.as_frame`).
+
 Hotkeys (`Engine.hotkeys`, key name -> action) are listened for by the runner, which calls
 `Engine.hotkey`; the engine itself reads no keyboard, clock or file.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any, Literal
 
-from bodypad.events import InputEvent, MouseMove, Neutral, Press, Release, SetAxis, SetHat, Tap, with_output
+from bodypad.core.feature_frame import frame_layout, gesture_layout
+from bodypad.events import InputEvent, MouseMove, Neutral, Press, Release, SetAxis, with_output
 from bodypad.rules import targets as T
-from bodypad.rules.frame import FeatureFrame
-from bodypad.rules.handlers import Cooldown, Handler, compile_rule, read_values
+from bodypad.rules.frame import FeaturesByName, FrameReads, as_frame
+from bodypad.rules.handlers import Cooldown, Handler, compile_rule
 from bodypad.rules.model import Control, DigitalRule, Output, Profile, Rule
 
 
@@ -40,15 +46,17 @@ class Engine:
 
     def __init__(self, profile: Profile) -> None:
         self.profile = profile
+        #: The frame layout the rules read by slot: the catalogue, the profile's learned gestures (then any
+        #: other name a rule reads, which only an unvalidated profile has).
+        self.layout = frame_layout((*gesture_layout(profile.gestures).names,
+                                    *(name for rule in profile.rules for name in rule.features)))
         groups: dict[str, Cooldown] = {}
         self.handlers: list[Handler] = [
             compile_rule(rule, groups.setdefault(rule.cooldown_group, Cooldown())
-                         if isinstance(rule, DigitalRule) and rule.cooldown_group else None)
+                         if isinstance(rule, DigitalRule) and rule.cooldown_group else None, self.layout)
             for rule in profile.rules]
-        # Every feature the rules read, once: one read per tick serves them all (unless a feature is read
-        # as two kinds, which only an unvalidated profile can do: then each rule reads its own).
-        self._reads = tuple(dict.fromkeys(read for handler in self.handlers for read in handler.reads))
-        self._shared_reads = len({name for name, _ in self._reads}) == len(self._reads)
+        # Every feature the rules read, once: one check per tick serves them all.
+        self._reads = FrameReads((read for handler in self.handlers for read in handler.reads), self.layout)
         #: Whether some rule runs in given layers only (else every rule is enabled while not paused).
         self._layered = any(handler.rule.layers is not None for handler in self.handlers)
         self.layer = profile.layers[0]
@@ -57,31 +65,29 @@ class Engine:
         self.recenters = 0
         self.t_s: float | None = None
         self._holders: dict[str, set[str]] = {}
-        self._device_of, self._output_of = _routes(profile)
         self._route: dict[str, str | None] = {h.name: rule_output(profile, h.rule) for h in self.handlers}
 
     # ------------------------------------------------------------------ per tick
-    def update(self, features: FeatureFrame, t_s: float) -> list[InputEvent]:
+    def update(self, features: FeaturesByName, t_s: float) -> list[InputEvent]:
         """Run every enabled rule on this tick's features; the events to send, stamped `t_s`."""
         self.t_s = t_s
-        shared = self._shared_reads
+        frame = as_frame(features, self.layout)
+        values = frame.slot_values
+        stale = self._reads.stale(frame)
+        stale_reads = frozenset(stale) if stale else None
         # every rule is enabled when not paused and in every layer: ask only otherwise (no rule changes the
         # layer or the pause: commands run after the rules)
         check = self.paused or self._layered
-        values, stale = read_values(features, self._reads) if shared else ({}, ())
         events: list[InputEvent] = []
         commands: list[Control] = []
         for handler in self.handlers:
             if check and not self._enabled(handler):
                 continue
-            if not shared:
-                produced = handler.update(features, t_s)
-            elif stale:  # the rule's own stale features, in its order (all of them when everything is stale)
-                own = handler.features if len(stale) == len(self._reads) else tuple(
-                    name for name in handler.features if name in stale)
-                produced = handler.step(values, own, t_s)
-            else:
+            if stale_reads is None:
                 produced = handler.step(values, (), t_s)
+            else:  # the rule's own stale features, in its order
+                own = tuple(name for name, kind in handler.reads if (name, kind) in stale_reads)
+                produced = handler.step(values, own, t_s)
             if produced:
                 events += self._arbitrate(handler.name, produced)
             if handler.controls:
@@ -156,64 +162,7 @@ class Engine:
         self._holders.clear()
         return [Neutral(None, reason, t)]
 
-    # ------------------------------------------------------------------ routing and state
-    def device_for(self, target: str) -> str | None:
-        """Which device (keyboard, mouse, gamepad) a target name of this profile belongs to."""
-        return self._device_of.get(target)
-
-    def split_by_device(self, events: Iterable[InputEvent]) -> dict[str, list[InputEvent]]:
-        """Events grouped by device (keyboard, mouse, gamepad). `Neutral(None)` goes to every device."""
-        devices = sorted(self.profile.devices)
-        return self._split(events, lambda target: self._device_of.get(target, "keyboard"), "mouse", devices)
-
-    def output_for(self, target: str, defaults: Mapping[str, str] | str) -> str:
-        """The output backend a target's events go to: the rule's `output`, else the default for its device.
-
-        `defaults` is one backend name for everything, or one per device (``{"keyboard": "pynput",
-        "mouse": "pynput", "gamepad": "gamepad"}``).
-        """
-        explicit = self._output_of.get(target)
-        if explicit is not None:
-            return explicit
-        device = self._device_of.get(target, "keyboard")
-        return defaults if isinstance(defaults, str) else defaults[device]
-
-    def split_by_output(self, events: Iterable[InputEvent],
-                        defaults: Mapping[str, str] | str) -> dict[str, list[InputEvent]]:
-        """Events grouped by output backend (see `output_for`), for a runner with several outputs.
-
-        Mouse motion goes to the first mouse rule's output; `Neutral(None)` to every output in use.
-        """
-        mouse = self._output_of.get("\0mouse") or (defaults if isinstance(defaults, str) else defaults["mouse"])
-        in_use = {self.output_for(target, defaults) for target in self._device_of}
-        if any(self._mouse_rules()):
-            in_use.add(mouse)
-        return self._split(events, lambda target: self.output_for(target, defaults), mouse, sorted(in_use))
-
-    def _mouse_rules(self) -> Iterator[Handler]:
-        return (h for h in self.handlers if h.rule.device == "mouse" and not isinstance(h.rule, DigitalRule))
-
-    @staticmethod
-    def _split(events: Iterable[InputEvent], key_of: Callable[[str], str], mouse_key: str,
-               keys: Iterable[str]) -> dict[str, list[InputEvent]]:
-        out: dict[str, list[InputEvent]] = {key: [] for key in keys}
-        for event in events:
-            if isinstance(event, MouseMove):
-                out.setdefault(mouse_key, []).append(event)
-            elif isinstance(event, Neutral):
-                if event.targets is None:
-                    for queue in out.values():
-                        queue.append(event)
-                    continue
-                groups: dict[str, list[str]] = {}
-                for target in event.targets:
-                    groups.setdefault(key_of(target), []).append(target)
-                for key, names in groups.items():
-                    out.setdefault(key, []).append(Neutral(tuple(names), event.reason, event.t_s))
-            elif isinstance(event, Press | Release | Tap | SetAxis | SetHat):
-                out.setdefault(key_of(event.target), []).append(event)
-        return out
-
+    # ------------------------------------------------------------------ state
     @property
     def held(self) -> list[str]:
         """Targets held now (pressed keys and buttons, axes away from centre)."""
@@ -346,23 +295,3 @@ def output_routes(profile: Profile) -> list[tuple[str | None, str, RouteKind]]:
         else:
             routes.append((rule_output(profile, rule), "", "pointer"))
     return routes
-
-
-def _routes(profile: Profile) -> tuple[dict[str, str], dict[str, str]]:
-    """target -> device, and target -> explicit output (``"\\0mouse"`` for relative mouse motion)."""
-    devices: dict[str, str] = {}
-    outputs: dict[str, str] = {}
-    for rule in profile.rules:
-        if isinstance(rule, DigitalRule):
-            if not isinstance(rule.action, Output):
-                continue
-            target = rule.action.target
-            devices[target] = rule.action.device
-        elif rule.device == "gamepad":
-            target = rule.target
-            devices[target] = "gamepad"
-        else:
-            target = "\0mouse"
-        if rule.output is not None:
-            outputs.setdefault(target, rule.output)
-    return devices, outputs

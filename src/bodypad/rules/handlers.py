@@ -2,10 +2,12 @@
 
 Every handler has ``update(features, t_s) -> events``, ``reset(t_s, reason) -> events`` (release
 everything it holds and disarm) and ``state() -> dict`` (plain values for the viewer and the status
-line). ``update`` reads the handler's features (`reads`, with `read_values`) and runs ``step(values,
-stale, t_s)``; the engine reads the features of all its rules once per tick and calls ``step``. Times
-are seconds on the source clock; events are `bodypad.events` values stamped with the tick's `t_s`. A
-handler never reads a clock.
+line). A handler is compiled against a frame layout (`bodypad.core.feature_frame.FrameLayout`): its
+features' slots are looked up once. ``update`` finds which of the handler's features (`reads`) are
+stale (`bodypad.rules.frame.FrameReads`) and runs ``step(values, stale, t_s)`` on the frame's values;
+the engine does that check for all its rules at once each tick and calls ``step``. Times are seconds
+on the source clock; events are `bodypad.events` values stamped with the tick's `t_s`. A handler never
+reads a clock.
 
 Digital rules (`DigitalHandler`), per tick:
 
@@ -36,10 +38,11 @@ import math
 from typing import Any
 
 from bodypad.core.curves import RateLimiter
-from bodypad.core.feature_catalog import BOOL, EVENT, FEATURES, NUMBER, gesture_feature_kind
+from bodypad.core.feature_catalog import NUMBER
+from bodypad.core.feature_frame import FrameLayout, feature_kind, frame_layout
 from bodypad.events import InputEvent, MouseMove, Neutral, Press, Release, SetAxis, Tap
-from bodypad.rules.conditions import CompiledCondition
-from bodypad.rules.frame import FeatureFrame, read_feature
+from bodypad.rules.conditions import CompiledCondition, Values
+from bodypad.rules.frame import FeaturesByName, FrameReads, as_frame
 from bodypad.rules.model import AnalogRule, Control, DigitalRule, Output, Rule
 
 #: Tolerance of time comparisons, seconds (ticks at 0.01 s steps add up to 0.1999999...).
@@ -50,42 +53,27 @@ MAX_DT_S = 0.1
 AXIS_EPS = 1e-4
 
 
-def _kinds(names: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
-    """``(name, kind)`` of each feature, looked up once when a rule is compiled."""
-    return tuple((name, FEATURES[name].kind if name in FEATURES else gesture_feature_kind(name))  # learned gestures
-                 for name in names)
+class _Reader:
+    """What every handler shares: its features' reads compiled to the slots of `layout` (default: the
+    catalogue, then any other name the rule reads), and `update` on any frame."""
 
+    def __init__(self, features: tuple[str, ...], reads: tuple[tuple[str, str], ...],
+                 layout: FrameLayout | None) -> None:
+        self.features = features
+        #: ``(name, kind)`` of each feature the rule reads, in `features` order.
+        self.reads = reads
+        #: The frame layout the handler reads by slot.
+        self.layout = layout if layout is not None else frame_layout(features)
+        self._frame_reads = FrameReads(reads, self.layout)
 
-def read_values(frame: FeatureFrame, reads: tuple[tuple[str, str], ...]) -> tuple[dict[str, Any], tuple[str, ...]]:
-    """The usable features of `reads` (``(name, kind)`` pairs) by name, read by kind (`read_feature`),
-    and the names of the unusable ones, in `reads` order."""
-    values: dict[str, Any] = {}
-    stale: list[str] | None = None  # a list only when something is stale (rarely)
-    get = frame.get
-    for name, kind in reads:
-        # The usual entries are read here as `read_feature` reads them (it runs for every read, every tick):
-        # a pair that is not fresh, a finite float read as a number, a bool read as a bool, a count read as
-        # an event. Anything else (a missing feature, another value) goes to `read_feature`.
-        try:
-            value, fresh = get(name)
-        except (TypeError, ValueError):
-            value, ok = read_feature(frame, name, kind)
-        else:
-            cls = type(value)
-            if not fresh:
-                ok = False
-            elif ((cls is float and kind == NUMBER and math.isfinite(value)) or (cls is bool and kind == BOOL)
-                  or (cls is int and kind == EVENT and math.isfinite(value) and value >= 0)):
-                ok = True
-            else:
-                value, ok = read_feature(frame, name, kind)
-        if ok:
-            values[name] = value
-        elif stale is None:
-            stale = [name]
-        else:
-            stale.append(name)
-    return values, () if stale is None else tuple(stale)
+    def update(self, features: FeaturesByName, t_s: float) -> list[InputEvent]:
+        """One tick on a frame (any mapping by name is put into `layout` first, `as_frame`)."""
+        frame = as_frame(features, self.layout)
+        stale = self._frame_reads.stale(frame)
+        return self.step(frame.slot_values, tuple(name for name, _ in stale), t_s)
+
+    def step(self, values: Values, stale: tuple[str, ...], t_s: float) -> list[InputEvent]:
+        raise NotImplementedError
 
 
 def _round(value: float | None, digits: int = 4) -> float | None:
@@ -101,7 +89,7 @@ class Cooldown:
         self.until_s = -math.inf
 
 
-class DigitalHandler:
+class DigitalHandler(_Reader):
     """A digital rule: condition -> key / mouse button / gamepad button (hold, tap, toggle, repeat) or control.
 
     `cooldown` is shared by the rules of one `cooldown_group`; by default the rule has its own.
@@ -109,13 +97,11 @@ class DigitalHandler:
 
     kind = "digital"
 
-    def __init__(self, rule: DigitalRule, cooldown: Cooldown | None = None) -> None:
+    def __init__(self, rule: DigitalRule, cooldown: Cooldown | None = None, layout: FrameLayout | None = None) -> None:
         self.rule = rule
         self.name = rule.name
-        self.features = rule.features
-        #: ``(name, kind)`` of each feature the rule reads, in `features` order.
-        self.reads = _kinds(self.features)
-        self.condition = CompiledCondition(rule.when)
+        super().__init__(rule.features, tuple((name, feature_kind(name)) for name in rule.features), layout)
+        self.condition = CompiledCondition(rule.when, self.layout.index)
         #: Whether the action is an engine control (layer, pause, recenter): only those queue commands.
         self.controls = isinstance(rule.action, Control)
         self.fired = 0
@@ -141,13 +127,9 @@ class DigitalHandler:
         self._cleared = True
 
     # ------------------------------------------------------------------ ticks
-    def update(self, features: FeatureFrame, t_s: float) -> list[InputEvent]:
-        values, stale = read_values(features, self.reads)
-        return self.step(values, stale, t_s)
-
-    def step(self, values: dict[str, Any], stale: tuple[str, ...], t_s: float) -> list[InputEvent]:
-        """One tick on features already read (`read_values`): `values` holds at least the rule's usable
-        features, `stale` names the rule's unusable ones (in `features` order)."""
+    def step(self, values: Values, stale: tuple[str, ...], t_s: float) -> list[InputEvent]:
+        """One tick on a frame's values (by slot of `layout`): `stale` names the rule's unusable features
+        (in `features` order); the others are usable."""
         self.t_s = t_s
         if stale:
             released = [] if self._cleared else self.reset(t_s, f"rule {self.name!r}: stale {', '.join(stale)}")
@@ -278,19 +260,19 @@ class DigitalHandler:
         }
 
 
-class _AnalogHandler:
+class _AnalogHandler(_Reader):
     """Shared part of the analog handlers: read, curve, rate limit, staleness."""
 
     kind = "analog"
     #: Analog rules queue no control commands (`take_commands` is always empty).
     controls = False
 
-    def __init__(self, rule: AnalogRule) -> None:
+    def __init__(self, rule: AnalogRule, layout: FrameLayout | None = None) -> None:
         self.rule = rule
         self.name = rule.name
-        self.features = rule.features
-        #: ``(name, kind)`` of the feature the rule reads.
-        self.reads = ((rule.feature, "number"),)
+        super().__init__(rule.features, ((rule.feature, NUMBER),), layout)
+        #: The slot of the feature the rule reads.
+        self.slot = self.layout.index[rule.feature]
         self.limiter = RateLimiter(rule.rate_limit) if rule.rate_limit is not None else None
         self.t_s: float | None = None
         self._clear()
@@ -307,18 +289,14 @@ class _AnalogHandler:
         #: reset would release nothing and clear nothing.
         self._cleared = True
 
-    def update(self, features: FeatureFrame, t_s: float) -> list[InputEvent]:
-        values, stale = read_values(features, self.reads)
-        return self.step(values, stale, t_s)
-
-    def step(self, values: dict[str, Any], stale: tuple[str, ...], t_s: float) -> list[InputEvent]:
-        """One tick on the feature already read (`DigitalHandler.step`)."""
+    def step(self, values: Values, stale: tuple[str, ...], t_s: float) -> list[InputEvent]:
+        """One tick on a frame's values (`DigitalHandler.step`)."""
         self.t_s = t_s
         if stale:
             events = [] if self._cleared else self.reset(t_s, f"rule {self.name!r}: stale {self.rule.feature}")
             self.stale = stale
             return events
-        value = values[self.rule.feature]
+        value = values[self.slot]
         self._cleared = False
         self.stale = ()
         if not self.armed:
@@ -333,7 +311,7 @@ class _AnalogHandler:
         elif dt > MAX_DT_S:
             dt = MAX_DT_S
         self.last_t_s = t_s
-        x: float = value  # a float: read as a number
+        x = float(value)  # read as a number (an event's count too)
         y = self.rule.curve(x)
         if self.limiter is not None:
             y = self.limiter(y, dt)
@@ -430,10 +408,11 @@ class AxisHandler(_AnalogHandler):
 Handler = DigitalHandler | MouseHandler | AxisHandler
 
 
-def compile_rule(rule: Rule, cooldown: Cooldown | None = None) -> Handler:
-    """The handler for a validated rule; digital rules of one `cooldown_group` get the same `cooldown`."""
+def compile_rule(rule: Rule, cooldown: Cooldown | None = None, layout: FrameLayout | None = None) -> Handler:
+    """The handler for a validated rule, reading frames of `layout` by slot (default: the catalogue and its
+    features); digital rules of one `cooldown_group` get the same `cooldown`."""
     if isinstance(rule, DigitalRule):
-        return DigitalHandler(rule, cooldown)
+        return DigitalHandler(rule, cooldown, layout)
     if rule.device == "mouse":
-        return MouseHandler(rule)
-    return AxisHandler(rule)
+        return MouseHandler(rule, layout)
+    return AxisHandler(rule, layout)

@@ -19,7 +19,7 @@ from pathlib import Path
 from bodypad.events import InputEvent
 from bodypad.rules.engine import Engine
 from bodypad.rules.errors import ProfileError, ProfileIssue
-from bodypad.rules.frame import FeatureFrame
+from bodypad.rules.frame import FeaturesByName
 from bodypad.rules.loader import read_text
 from bodypad.rules.model import Profile
 from bodypad.rules.validate import profile_from_text
@@ -137,7 +137,7 @@ class LiveEngine:
         self.engine = Engine(result.profile)
         return events
 
-    def update(self, features: FeatureFrame, t_s: float) -> list[InputEvent]:
+    def update(self, features: FeaturesByName, t_s: float) -> list[InputEvent]:
         """Check the file when due, then run the engine on this tick."""
         events: list[InputEvent] = []
         due = self._next_check_s is None or t_s >= self._next_check_s

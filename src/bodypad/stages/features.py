@@ -3,20 +3,24 @@
 `FeaturesStage` runs `compute_features` on every pose and keeps the state between ticks; its
 `recenter()` makes the current lean, twist and head angles the neutral. With `gestures` (a
 `bodypad.learned.gestures.GestureFeatures`, built from a profile's ``gestures``) the frame also
-holds the learned gestures' features (``gesture.NAME``, ``gesture.NAME_distance``). It is the one owner
-of the neutral posture: the pipeline's ``recenter`` request resets it (`handle_request`).
+holds the learned gestures' features (``gesture.NAME``, ``gesture.NAME_distance``), in the slots after
+the catalogue's: the run's `layout` (`bodypad.core.feature_frame.gesture_layout`, the one the rules
+compile the profile against). It is the one owner of the neutral posture: the pipeline's
+``recenter`` request resets it (`handle_request`).
 
 `bodypad.stages.truth.TruthPoseStage` stands in for fusion and skeleton on simulated sources.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from bodypad.core.feature_catalog import Feature
+from bodypad.core.feature_frame import CATALOGUE, FeatureFrame, gesture_layout
 from bodypad.core.features import FeatureParams, FeatureState, compute_features, initial_state
 from bodypad.core.features import recenter as recenter_state
 from bodypad.core.pose import Pose
@@ -32,16 +36,22 @@ class FeaturesStage:
                  gestures: Any = None) -> None:
         self.params = params or FeatureParams()
         self.gestures = gestures
+        #: The slots of every frame of this run: the catalogue, then the learned gestures' features.
+        self.layout = CATALOGUE if gestures is None else gesture_layout(gestures.names)
         self.state = state or initial_state()
-        self.frame: dict[str, Feature] = {}
+        #: The last tick's frame (empty before the first tick).
+        self.frame: Mapping[str, Feature] = {}
         self.ticks = 0
 
     def process(self, value: Pose) -> FeatureTick:
-        self.frame, self.state = compute_features(value, self.state, self.params)
+        frame, self.state = compute_features(value, self.state, self.params)
         if self.gestures is not None:
-            self.frame = {**self.frame, **self.gestures.update(value)}
+            learned = self.gestures.update(value)
+            frame = FeatureFrame(self.layout, frame.slot_values + learned.slot_values,
+                                 frame.slot_fresh + learned.slot_fresh)
+        self.frame = frame
         self.ticks += 1
-        return FeatureTick(value.t_s, self.frame)
+        return FeatureTick(value.t_s, frame)
 
     def recenter(self) -> None:
         """The last pose's lean, twist and head angles become the neutral posture."""
