@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from bodypad.core.feature_frame import FeatureFrame, gesture_layout
 from bodypad.core.pose import GaitState, LegGait, Pose
 from bodypad.core.skeleton import JOINTS, SEGMENT_INDEX, SEGMENT_NAMES, Skeleton
 from bodypad.rules.frame import Feature
@@ -87,6 +88,16 @@ def test_features_take_kind_unit_and_limits_from_the_catalogue():
     assert gauges["gait.walking"]["fresh"] is False and gauges["gait.walking"]["kind"] == "bool"
     assert gauges["custom.thing"] == {"value": 3, "fresh": True, "kind": None, "unit": "", "limits": None,
                                       "thresholds": []}
+
+
+def test_a_features_stage_frame_gives_one_gauge_per_feature_as_its_dict_does():
+    layout = gesture_layout(["wave"])
+    frame = FeatureFrame(layout, [float(i) if kind == "number" else i % 2 if kind == "event" else i % 2 == 0
+                                  for i, kind in enumerate(layout.kinds)], [i % 3 != 0 for i in range(len(layout))])
+    gauges = feature_gauges(frame)
+    assert list(gauges) == list(layout.names) and gauges == feature_gauges(dict(frame.items()))
+    assert gauges["gesture.wave_distance"]["value"] == float(len(layout) - 1)
+    assert gauges["torso.lean_roll_deg"]["fresh"] is False and gauges["torso.lean_pitch_deg"]["fresh"] is True
 
 
 def test_sensor_rows_carry_calibration_from_guidance_or_fusion_phase():

@@ -21,7 +21,7 @@ kind is held (`slot_value`: True counts as 1 event, a whole number as a float, a
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from operator import itemgetter
 from typing import Any
 
@@ -84,8 +84,8 @@ def as_frame(features: FeaturesByName, layout: FrameLayout) -> FeatureFrame:
     return FeatureFrame(layout, values, fresh)
 
 
-def _picker(slots: tuple[int, ...]) -> Any:
-    """``seq -> tuple of seq[i] for i in slots`` (an `itemgetter`, which gives a bare item for one slot)."""
+def _picker(slots: tuple[int, ...]) -> Callable[[Sequence[Any]], tuple[Any, ...]]:
+    """``seq -> tuple of seq[i] for i in slots``: an `itemgetter` (which gives a bare item for one slot)."""
     if not slots:
         return lambda seq: ()
     if len(slots) == 1:
