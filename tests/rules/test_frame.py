@@ -84,6 +84,9 @@ def test_reads_are_stale_when_not_fresh_not_finite_or_never_usable():
     # a bool read as a number is never usable (only a profile built without validation reads one so)
     assert FrameReads([("gait.walking", NUMBER)], CATALOGUE).stale(catalogue_frame()) == (("gait.walking", NUMBER),)
     assert FrameReads([], CATALOGUE).stale(frame) == ()
+    nothing = catalogue_frame()
+    nothing.slot_fresh[:] = [False] * len(CATALOGUE)
+    assert reads.stale(nothing) == reads.reads
 
 
 def test_the_engine_reads_the_features_stage_frame_by_slot():
@@ -100,6 +103,13 @@ rules:
     # a NaN that the frame calls fresh is stale all the same: only the rule reading it lets go
     assert eng.update(catalogue_frame(gait__walking=True, body__crouch_deg=math.nan), 0.2) == [
         Neutral(("c",), "rule 'crouch': stale body.crouch_deg", 0.2)]
+    # nothing tracked: each rule releases, naming its own features
+    untracked = catalogue_frame(gait__walking=True, body__crouch_deg=50.0)
+    untracked.slot_fresh[:] = [False] * len(CATALOGUE)
+    assert eng.update(catalogue_frame(gait__walking=True), 0.3) == []  # seen false: armed again
+    assert eng.update(catalogue_frame(gait__walking=True, body__crouch_deg=50.0), 0.35) == [Press("c", 0.35)]
+    assert eng.update(untracked, 0.4) == [Neutral(("w",), "rule 'walk': stale gait.walking", 0.4),
+                                          Neutral(("c",), "rule 'crouch': stale body.crouch_deg", 0.4)]
     # the same frames as plain mappings by name give the same events
     plain = Engine(eng.profile)
     assert plain.update(dict(catalogue_frame()), 0.0) == []

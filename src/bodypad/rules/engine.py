@@ -74,7 +74,8 @@ class Engine:
         frame = as_frame(features, self.layout)
         values = frame.slot_values
         stale = self._reads.stale(frame)
-        stale_reads = frozenset(stale) if stale else None
+        # each rule's own stale features: usually none; all when nothing is tracked; else looked up per rule
+        some_stale = frozenset(stale) if stale and len(stale) < len(self._reads.reads) else None
         # every rule is enabled when not paused and in every layer: ask only otherwise (no rule changes the
         # layer or the pause: commands run after the rules)
         check = self.paused or self._layered
@@ -83,10 +84,12 @@ class Engine:
         for handler in self.handlers:
             if check and not self._enabled(handler):
                 continue
-            if stale_reads is None:
+            if not stale:
                 produced = handler.step(values, (), t_s)
-            else:  # the rule's own stale features, in its order
-                own = tuple(name for name, kind in handler.reads if (name, kind) in stale_reads)
+            elif some_stale is None:
+                produced = handler.step(values, handler.features, t_s)
+            else:  # in the rule's order
+                own = tuple(name for name, kind in handler.reads if (name, kind) in some_stale)
                 produced = handler.step(values, own, t_s)
             if produced:
                 events += self._arbitrate(handler.name, produced)

@@ -120,9 +120,12 @@ class FrameReads:
 
     def stale(self, frame: FeatureFrame) -> tuple[tuple[str, str], ...]:
         """The reads not usable in `frame` (of the layout compiled for), in `reads` order; () when all are."""
-        if (self._usable_ever and all(self._fresh_of(frame.slot_fresh))
-                and all(map(math.isfinite, self._numbers_of(frame.slot_values)))):
-            return ()
         values, fresh = frame.slot_values, frame.slot_fresh
+        read_fresh = self._fresh_of(fresh)
+        if all(read_fresh):
+            if self._usable_ever and all(map(math.isfinite, self._numbers_of(values))):
+                return ()
+        elif not any(read_fresh):  # nothing tracked (before calibration, sensors gone): every read
+            return self.reads
         return tuple(read for read, slot, number, never in self._checks
                      if never or not fresh[slot] or (number and not math.isfinite(values[slot])))
