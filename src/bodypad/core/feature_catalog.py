@@ -1,8 +1,9 @@
 """The named posture features a profile can use: name, value kind, unit, one-line meaning.
 
 Pure data, no computation: the features stage computes these values from the pose, the gait
-state and the raw sensor signals, and the rule engine consumes them by name. This table is the
-contract between the two (issue 6, "Features"); `bodypad features` prints it.
+state and the raw sensor signals, and the rule engine consumes them (a frame has one slot per
+feature, in this order, then a profile's learned gestures: `bodypad.core.feature_frame`). This
+table is the contract between the two (issue 6, "Features"); `bodypad features` prints it.
 
 Value kinds:
 
