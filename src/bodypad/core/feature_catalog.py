@@ -1,8 +1,9 @@
 """The named posture features a profile can use: name, value kind, unit, one-line meaning.
 
 Pure data, no computation: the features stage computes these values from the pose, the gait
-state and the raw sensor signals, and the rule engine consumes them by name. This table is the
-contract between the two (issue 6, "Features"); `bodypad features` prints it.
+state and the raw sensor signals, and the rule engine consumes them (a frame has one slot per
+feature, in this order, then a profile's learned gestures: `bodypad.core.feature_frame`). This
+table is the contract between the two (issue 6, "Features"); `bodypad features` prints it.
 
 Value kinds:
 
@@ -30,7 +31,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 NUMBER = "number"
 BOOL = "bool"
@@ -39,14 +40,11 @@ KINDS = (NUMBER, BOOL, EVENT)
 
 
 class Feature(NamedTuple):
-    """One feature's value this tick and whether it is trustworthy (see `bodypad.rules.frame`)."""
+    """One feature's value this tick and whether it is trustworthy (see `bodypad.rules.frame`); a tick's
+    features together are a `bodypad.core.feature_frame.FeatureFrame`."""
 
     value: float | int | bool
     fresh: bool = True
-
-
-#: One tick's features, name -> `Feature` (or any ``(value, fresh)`` pair): the rule engine's input.
-FeatureFrame = Mapping[str, Feature | tuple[Any, bool]]
 
 #: Feature names of a learned gesture NAME declared under a profile's ``gestures``: an event when it is
 #: recognised, and a number, its distance to the nearest example in units of its rejection threshold.
