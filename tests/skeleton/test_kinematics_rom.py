@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from bodypad.core import quat as Q
-from bodypad.core.kinematics import forward_from_offsets, inverse_kinematics, joints_from_support, rotate
+from bodypad.core.kinematics import forward_from_offsets, inverse_kinematics, joints_from_support
 from bodypad.core.rom import DEFAULT_LIMITS, SHOULDER_TWIST_AAOS_DEG, apply_rom, joint_angles_deg, twist_angles_deg
 from bodypad.core.skeleton import JOINT_INDEX, JOINTS, SEGMENT_INDEX, Skeleton, forward_kinematics
 from bodypad.files.body_config import parse_body_config
@@ -65,8 +65,7 @@ def test_ik_of_fk_is_identity_for_random_poses():
         np.testing.assert_allclose(inverse_kinematics(name, joints[:, JOINT_INDEX[name]], q, REST), pelvis, atol=1e-12)
     again = joints_from_support("right_ankle", joints[:, JOINT_INDEX["right_ankle"]], q, REST)
     np.testing.assert_allclose(again, joints, atol=1e-12)
-    np.testing.assert_allclose(forward_from_offsets(pelvis, rotate(q, REST)), joints, atol=1e-12)
-    np.testing.assert_allclose(rotate(q, REST), Q.rotate(q, REST), atol=1e-12)
+    np.testing.assert_allclose(forward_from_offsets(pelvis, Q.rotate(q, REST)), joints, atol=1e-12)
 
 
 def test_rom_n_pose_and_overhead_arm_are_not_flagged():
@@ -223,28 +222,3 @@ def test_one_frame_check_agrees_with_the_batched_one():
             assert {n: bool(v) for n, v in one.joint_flagged.items()} == \
                 {n: bool(v[k]) for n, v in batch.joint_flagged.items()}
             np.testing.assert_allclose(one.segment_quat, batch.segment_quat[k], atol=1e-12)
-
-
-def test_the_per_tick_float_paths_match_the_array_functions():
-    from bodypad.core.calibration import _angle_deg, _rotvec_of_relative, heading_of, heading_rad
-    from bodypad.core.kinematics import joints_from_offsets
-    from bodypad.stages import skeleton as stage
-
-    rng = np.random.default_rng(8)
-    q = Q.from_scipy(Rotation.random(14, random_state=rng).as_quat())
-    prev = Q.normalize(q + rng.normal(scale=0.05, size=(14, 4)))
-    prev[3] = -prev[3]  # the other sign of the same rotation
-    quats, before = q.tolist(), prev.tolist()
-    offsets = stage._offsets(quats, [tuple(v) for v in REST.tolist()])
-    np.testing.assert_allclose(offsets, rotate(q, REST), rtol=0, atol=1e-15)
-    np.testing.assert_allclose(stage._joints_rel(offsets), joints_from_offsets(rotate(q, REST)), rtol=0, atol=1e-15)
-    quats[5], before[5] = quats[2], before[2]  # an unsensed segment following another
-    q[5], prev[5] = q[2], prev[2]
-    order = (*((i, -1) for i in range(14) if i != 5), (5, 2))
-    np.testing.assert_allclose(stage._rates(quats, before, 0.01, order),
-                               Q.to_rotvec(Q.multiply(q, Q.conjugate(prev))) / 0.01, rtol=0, atol=1e-12)
-    np.testing.assert_allclose([heading_of(*a) for a in quats], heading_rad(q), rtol=0, atol=1e-15)
-    for a, b in zip(quats, before, strict=True):
-        assert abs(_angle_deg(a, b) - np.degrees(Q.angle_between(a, b))) < 1e-12
-        np.testing.assert_allclose(_rotvec_of_relative(a, b), Q.to_rotvec(Q.multiply(a, Q.conjugate(b))),
-                                   rtol=0, atol=1e-15)

@@ -34,12 +34,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from bodypad.core import quat as Q
+from bodypad.core import scalar
 
 Array = NDArray[np.float64]
 
 __all__ = [
     "HEADING_CUES", "CalibrationParams", "SensorCalibration", "Calibration", "CalibrationProcedure",
-    "yaw_quat", "heading_rad", "heading_of", "quat_product_matrix", "mean_quat", "heading_from_cue",
+    "yaw_quat", "heading_rad", "quat_product_matrix", "mean_quat", "heading_from_cue",
     "heading_from_rotvec", "mount_problem",
     "calibrate_offline",
 ]
@@ -70,7 +71,7 @@ LEAN_MIN_DEG = 3.0
 def yaw_quat(yaw_rad: ArrayLike) -> Array:
     """Rotation about world z by `yaw_rad`, (...) -> (..., 4)."""
     if isinstance(yaw_rad, float | int):  # the per-tick case: one angle, no array arithmetic
-        return np.array([math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2)])
+        return np.array(scalar.yaw_quat(yaw_rad))
     y = np.asarray(yaw_rad, dtype=np.float64)
     out = np.zeros(y.shape + (4,))
     out[..., 0] = np.cos(y / 2)
@@ -86,22 +87,13 @@ def heading_rad(q: ArrayLike) -> Array:
     """
     a = np.asarray(q, dtype=np.float64)
     if a.shape == (4,):  # one quaternion: plain floats are several times faster than array ops
-        return np.float64(heading_of(*a.tolist()))  # type: ignore[return-value]
+        return np.float64(scalar.heading_rad(a.tolist()))  # type: ignore[return-value]
     qw, qx, qy, qz = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     fwd_x, fwd_y, fwd_z = 1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + qw * qz), 2.0 * (qx * qz - qw * qy)
     up_x, up_y = 2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx)
     steep = np.abs(fwd_z) > 0.9
     sgn = -np.sign(fwd_z)
     return np.arctan2(np.where(steep, sgn * up_y, fwd_y), np.where(steep, sgn * up_x, fwd_x))
-
-
-def heading_of(w: float, x: float, y: float, z: float) -> float:
-    """`heading_rad` of one unit quaternion ``(w, x, y, z)`` given as plain floats."""
-    fx, fy, fz = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)
-    if abs(fz) > 0.9:
-        s = -1.0 if fz > 0 else 1.0
-        fx, fy = s * 2.0 * (x * z + w * y), s * 2.0 * (y * z - w * x)
-    return math.atan2(fy, fx)
 
 
 def quat_product_matrix(left: ArrayLike, right: ArrayLike) -> Array:
@@ -235,34 +227,10 @@ def _sum_rows(rows: list[tuple[float, float, float]], start: int, cut: float,
     return sx, sy, n
 
 
-def _relative(a: list[float], b: list[float]) -> tuple[float, float, float, float]:
-    """``a ⊗ b*`` for two quaternions given as floats, with the conjugate's signs folded in (the same
-    operations as `bodypad.core.quat.multiply` of `conjugate`)."""
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return (w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2, x1 * w2 - w1 * x2 - y1 * z2 + z1 * y2,
-            x1 * z2 - w1 * y2 + y1 * w2 - z1 * x2, -w1 * z2 - x1 * y2 + y1 * x2 + z1 * w2)
-
-
 def _angle_deg(a: list[float], b: list[float]) -> float:
     """`bodypad.core.quat.angle_between` of two quaternions given as floats, in degrees: the angle of
-    ``a ⊗ b*``, ``2·atan2(|v|, |w|)`` (the same operations as the array functions)."""
-    w, x, y, z = _relative(a, b)
-    return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w)) * _RAD_TO_DEG
-
-
-def _rotvec_of_relative(a: list[float], b: list[float]) -> tuple[float, float, float]:
-    """`bodypad.core.quat.to_rotvec` of ``a ⊗ b*`` for two quaternions given as floats (rad)."""
-    w, x, y, z = _relative(a, b)
-    if w < 0.0:  # canonical: w >= 0
-        w, x, y, z = -w, -x, -y, -z
-    w = -1.0 if w < -1.0 else 1.0 if w > 1.0 else w
-    s = math.sqrt(x * x + y * y + z * z)
-    if s < 1e-8:
-        k = 2.0 / w if w != 0.0 else math.copysign(math.inf, w)
-    else:
-        k = 2.0 * math.atan2(s, w) / s
-    return k * x, k * y, k * z
+    ``a ⊗ b*``."""
+    return scalar.angle_rad(scalar.mul_conj(a, b)) * _RAD_TO_DEG
 
 
 def _max_or_nan(values: list[float]) -> tuple[int, float]:
@@ -453,7 +421,7 @@ class CalibrationProcedure:
         still_unmoved = not self._moved
         for sid in sids:
             q = quats[sid]
-            rx, ry, rz = _rotvec_of_relative(q, n_pose[sid])
+            rx, ry, rz = scalar.rotvec(scalar.mul_conj(q, n_pose[sid]))
             turn_deg = _angle_deg(q, anchor.get(sid, q))
             cue = motion.get(sid)
             if cue is None:

@@ -55,6 +55,7 @@ import numpy as np
 
 from bodypad.core.feature_catalog import Feature
 from bodypad.core.pose import Pose
+from bodypad.core.scalar import clamp_unit, conj_mul, norm, sub, to_matrix, vector_angle_rad
 from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
 
 SIDES = ("left", "right")
@@ -234,31 +235,18 @@ def heading_deg(q: Vector) -> float:
     return wrap_deg(math.degrees(2.0 * math.atan2(float(q[3]), float(q[0]))))
 
 
-# The geometry below works on plain floats: for one 3-vector or quaternion per call, math on floats
-# is several times faster than numpy's per-call overhead, and gives the same IEEE results. Each function
-# computes only the entries of the rotation matrix (`bodypad.core.quat.to_matrix`) that it reads.
+# The geometry below works on plain floats (`bodypad.core.scalar`): for one 3-vector or quaternion per
+# call, math on floats is several times faster than numpy's per-call overhead.
 def _lean(q: Vector) -> tuple[float, float, float, float, float]:
     """`lean_deg` of the chest, and the cosine and sine of its heading (the heading frame's forward)."""
     h = heading_deg(q)
-    w, x, y, z = q
-    n2 = w * w + x * x + y * y + z * z
-    s = 2.0 / n2 if n2 > 0.0 else float("nan")
-    # the up axis R·z, the matrix's last column
-    up_x, up_y, up_z = s * (x * z + w * y), s * (y * z - w * x), 1 - s * (x * x + y * y)
+    m = to_matrix(q)
+    up_x, up_y, up_z = m[0][2], m[1][2], m[2][2]  # the up axis R·z, the matrix's last column
     hr = math.radians(h)
     cos_h, sin_h = math.cos(hr), math.sin(hr)
     u_f = up_x * cos_h + up_y * sin_h  # along forward (cos h, sin h, 0)
     u_l = up_x * -sin_h + up_y * cos_h  # along left (-sin h, cos h, 0)
     return math.degrees(math.atan2(-u_l, up_z)), math.degrees(math.atan2(u_f, up_z)), h, cos_h, sin_h
-
-
-def _relative(q_a: Vector, q_b: Vector) -> tuple[float, float, float, float]:
-    """``q_a* ⊗ q_b`` (`bodypad.core.quat.multiply` of `conjugate`), on plain floats: `q_b` seen from `q_a`."""
-    w1, x1, y1, z1 = q_a
-    x1, y1, z1 = -x1, -y1, -z1
-    w2, x2, y2, z2 = q_b
-    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
 
 
 def lean_deg(q_chest: Vector) -> tuple[float, float, float]:
@@ -270,50 +258,21 @@ def lean_deg(q_chest: Vector) -> tuple[float, float, float]:
 def zyx_deg(q: Vector) -> tuple[float, float, float]:
     """Intrinsic z-y-x angles ``(yaw, pitch, roll)`` in degrees of ``R = Rz(yaw)·Ry(p)·Rx(roll)``,
     with pitch reported positive looking down: the rotation about +y that takes forward (x) down."""
-    w, x, y, z = q
-    n2 = w * w + x * x + y * y + z * z
-    s = 2.0 / n2 if n2 > 0.0 else float("nan")
-    # the matrix's first column and last row
-    m00, m10, m20 = 1 - s * (y * y + z * z), s * (x * y + w * z), s * (x * z - w * y)
-    m21, m22 = s * (y * z + w * x), 1 - s * (x * x + y * y)
+    (m00, _, _), (m10, _, _), (m20, m21, m22) = to_matrix(q)
     yaw = math.atan2(m10, m00)
-    pitch = math.asin(_unit(-m20))
+    pitch = math.asin(clamp_unit(-m20))
     roll = math.atan2(m21, m22)
     return math.degrees(yaw), math.degrees(pitch), math.degrees(roll)
 
 
-def _unit(c: float) -> float:
-    """`c` limited to [-1, 1] (for asin, acos): ``max(-1.0, min(1.0, c))``, the same comparisons without the
-    builtins' call overhead."""
-    c = c if c < 1.0 else 1.0
-    return c if c > -1.0 else -1.0
-
-
-def _diff(a: Vector, b: Vector) -> tuple[float, float, float]:
-    """``a - b`` of two 3-vectors."""
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-def _norm(a: Vector) -> float:
-    """Euclidean length of a 3-vector."""
-    return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-
-
 def _angle_deg(a: Vector, b: Vector) -> float:
     """Angle between two vectors, degrees, in [0, 180] (0 for a zero vector)."""
-    ax, ay, az = a
-    bx, by, bz = b
-    na = math.sqrt(ax * ax + ay * ay + az * az)  # _norm(a), _norm(b)
-    nb = math.sqrt(bx * bx + by * by + bz * bz)
-    if na < 1e-9 or nb < 1e-9:
-        return 0.0
-    dot = ax * bx + ay * by + az * bz
-    return math.degrees(math.acos(_unit(dot / (na * nb))))
+    return math.degrees(vector_angle_rad(a, b))
 
 
 def _bend_deg(a: Vector, b: Vector, c: Vector) -> float:
     """How far the chain of points a -> b -> c bends at b: the angle between b - a and c - b, degrees."""
-    return _angle_deg((b[0] - a[0], b[1] - a[1], b[2] - a[2]), (c[0] - b[0], c[1] - b[1], c[2] - b[2]))
+    return _angle_deg(sub(b, a), sub(c, b))
 
 
 def _mean_heading_deg(quats: Sequence[Vector], indices: Iterable[int]) -> float:
@@ -361,7 +320,7 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
 
     # head ----------------------------------------------------------------------------------
     head_ok = ok[_HEAD] and chest_ok
-    yaw, hpitch, hroll = zyx_deg(_relative(quat[_CHEST], quat[_HEAD]))
+    yaw, hpitch, hroll = zyx_deg(conj_mul(quat[_CHEST], quat[_HEAD]))  # the head seen from the chest
 
     out: dict[str, Feature] = {  # filled in catalogue order
         "torso.lean_roll_deg": _tuple_new(Feature, (roll - n.lean_roll_deg, chest_ok)),
@@ -391,7 +350,7 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
         hand, count_left, count_right = _swipe(prev, lateral, height, reach, arm_ok, t_s, dt, p,
                                                raised if above_ok else prev.raised)
         hands.append(hand)
-        elevation = _angle_deg((elbow[0] - shoulder[0], elbow[1] - shoulder[1], elbow[2] - shoulder[2]), _DOWN)
+        elevation = _angle_deg(sub(elbow, shoulder), _DOWN)
         names = s.hand
         out[names.height_above_head_m] = _tuple_new(Feature, (above_head, above_ok))
         out[names.height_above_shoulder_m] = _tuple_new(Feature, (height, arm_ok))
@@ -403,7 +362,7 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
         out[names.swipe_right] = _tuple_new(Feature, (count_right, arm_ok))
     both_arms = (chest_ok and ok[_LEFT.upper_arm] and ok[_LEFT.forearm]
                  and ok[_RIGHT.upper_arm] and ok[_RIGHT.forearm])
-    distance = _norm(_diff(joint[_LEFT.wrist], joint[_RIGHT.wrist]))
+    distance = norm(sub(joint[_LEFT.wrist], joint[_RIGHT.wrist]))
     out["hands.distance_m"] = _tuple_new(Feature, (distance, both_arms))
 
     # legs and gait -------------------------------------------------------------------------

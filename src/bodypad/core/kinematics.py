@@ -6,14 +6,20 @@ notes): ``P_parent = P_child − Q_S ⊗ V_S ⊗ Q_S⁻¹`` from the support ank
 the pelvis (the root) is placed by the planted foot and the model walks (paper §III-F, Fig. 8).
 
 Positions are metres, world frame (z up); quaternions scalar-first (w, x, y, z), segment to world;
-rest vectors (14, 3) metres in the body frame (`Skeleton.rest_vectors_m`). Pure numpy.
+rest vectors (14, 3) metres in the body frame (`Skeleton.rest_vectors_m`). Numpy over (..., 14, ...)
+arrays; `relative_joints` is the per-tick twin of `joints_from_offsets` on plain floats
+(`bodypad.core.scalar`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from bodypad.core import scalar
+from bodypad.core.quat import rotate
 from bodypad.core.skeleton import (
     JOINT_INDEX,
     ROOT_JOINT,
@@ -27,25 +33,7 @@ from bodypad.core.skeleton import (
 Array = NDArray[np.float64]
 
 __all__ = ["SIDES", "leg_chain", "chain_to_root", "inverse_kinematics", "joints_from_support", "forward_kinematics",
-           "rotate", "forward_from_offsets", "joints_from_offsets", "JOINT_PATHS"]
-
-
-def rotate(q: ArrayLike, v: ArrayLike) -> Array:
-    """`bodypad.core.quat.rotate` (``q ⊗ (0, v) ⊗ q*``, (..., 4), (..., 3) -> (..., 3)) written out per
-    component (``v + 2w (u × v) + u × 2(u × v)``), for the per-tick path on small arrays."""
-    a = np.asarray(q, dtype=np.float64)
-    vec = np.asarray(v, dtype=np.float64)
-    lead = a.shape[:-1] if a.shape[:-1] == vec.shape[:-1] else np.broadcast_shapes(a.shape[:-1], vec.shape[:-1])
-    w, x, y, z = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    vx, vy, vz = vec[..., 0], vec[..., 1], vec[..., 2]
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    out = np.empty(lead + (3,))
-    out[..., 0] = vx + w * tx + (y * tz - z * ty)
-    out[..., 1] = vy + w * ty + (z * tx - x * tz)
-    out[..., 2] = vz + w * tz + (x * ty - y * tx)
-    return out
+           "forward_from_offsets", "joints_from_offsets", "relative_joints", "JOINT_PATHS"]
 
 
 def _joint_paths() -> Array:
@@ -66,6 +54,21 @@ def joints_from_offsets(offsets_m: ArrayLike) -> Array:
     """Every joint relative to the root (the pelvis joint at 0) from rotated segment vectors
     ``Q_S ⊗ V_S ⊗ Q_S⁻¹`` (..., 14, 3): eq. (8) as one matrix product; returns (..., 15, 3)."""
     return np.matmul(JOINT_PATHS, np.asarray(offsets_m, dtype=np.float64))
+
+
+#: Segments parents first, as (segment, parent joint, child joint): eq. (8) joint by joint.
+_TREE = tuple(zip(range(len(SEGMENTS)), SEGMENT_PARENT_JOINT.tolist(), SEGMENT_CHILD_JOINT.tolist(), strict=True))
+
+
+def relative_joints(offsets_m: Sequence[Sequence[float]]) -> list[scalar.Vec3]:
+    """`joints_from_offsets` of one pose on plain floats: the 15 joints relative to the root (the pelvis
+    joint at 0), metres, from the 14 rotated segment vectors ``Q_S ⊗ V_S ⊗ Q_S⁻¹``, each segment's vector
+    added to its parent joint from the root outwards (eq. 8). Equal to `joints_from_offsets` to rounding."""
+    add = scalar.add
+    joints: list[scalar.Vec3] = [(0.0, 0.0, 0.0)] * (len(SEGMENTS) + 1)
+    for s, parent, child in _TREE:
+        joints[child] = add(joints[parent], offsets_m[s])
+    return joints
 
 
 def forward_from_offsets(pelvis_m: ArrayLike, offsets_m: ArrayLike) -> Array:

@@ -6,12 +6,15 @@ follow the Hamilton convention, ``q1 ⊗ q2`` applies ``q2`` first; a sensor-to-
 maps a sensor-frame vector to the world frame as ``v_w = q ⊗ (0, v_s) ⊗ q*`` (`rotate`).
 
 scipy's `Rotation` stores ``(x, y, z, w)``: convert only at the edge with `to_scipy` / `from_scipy`.
+`bodypad.core.scalar` holds the same geometry on plain floats, one quaternion per call (the per-tick path).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from bodypad.core import scalar
 
 Array = NDArray[np.float64]
 
@@ -78,10 +81,7 @@ def multiply(q1: ArrayLike, q2: ArrayLike) -> Array:
     a = _q(q1)
     b = _q(q2)
     if a.shape == b.shape == (4,):  # one product: plain floats are several times faster than array ops
-        w1, x1, y1, z1 = a.tolist()
-        w2, x2, y2, z2 = b.tolist()
-        return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+        return np.array(scalar.mul(a.tolist(), b.tolist()))
     w1, x1, y1, z1 = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     w2, x2, y2, z2 = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
     out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
@@ -95,14 +95,23 @@ def multiply(q1: ArrayLike, q2: ArrayLike) -> Array:
 def rotate(q: ArrayLike, v: ArrayLike) -> Array:
     """Rotate vectors by unit quaternions: ``q ⊗ (0, v) ⊗ q*``; q (..., 4), v (..., 3) -> (..., 3).
 
-    Uses ``v' = v + 2w (u × v) + 2 u × (u × v)`` with ``u = (x, y, z)``, exact for unit ``q``.
+    Uses ``v' = v + w·t + u × t`` with ``t = 2 u × v``, ``u = (x, y, z)``, exact for unit ``q``; written
+    out per component (on a few rows, `np.cross` costs more than the arithmetic), the operations of
+    `bodypad.core.scalar.rotate`.
     """
     a = _q(q)
     vec = _v(v)
-    w = a[..., :1]
-    u = a[..., 1:]
-    t = 2.0 * np.cross(u, vec)
-    return vec + w * t + np.cross(u, t)
+    lead = a.shape[:-1] if a.shape[:-1] == vec.shape[:-1] else np.broadcast_shapes(a.shape[:-1], vec.shape[:-1])
+    w, x, y, z = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    vx, vy, vz = vec[..., 0], vec[..., 1], vec[..., 2]
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    out = np.empty(lead + (3,))
+    out[..., 0] = vx + w * tx + (y * tz - z * ty)
+    out[..., 1] = vy + w * ty + (z * tx - x * tz)
+    out[..., 2] = vz + w * tz + (x * ty - y * tx)
+    return out
 
 
 def from_rotvec(rotvec: ArrayLike) -> Array:
@@ -142,12 +151,7 @@ def to_matrix(q: ArrayLike) -> Array:
     """Rotation matrices ``R`` with ``R @ v == rotate(q, v)``, (..., 4) -> (..., 3, 3)."""
     a = _q(q)
     if a.shape == (4,):  # one matrix: plain floats are several times faster than array ops
-        w, x, y, z = a.tolist()
-        n2 = w * w + x * x + y * y + z * z
-        s = 2.0 / n2 if n2 > 0.0 else float("nan")
-        return np.array([[1 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)],
-                         [s * (x * y + w * z), 1 - s * (x * x + z * z), s * (y * z - w * x)],
-                         [s * (x * z - w * y), s * (y * z + w * x), 1 - s * (x * x + y * y)]])
+        return np.array(scalar.to_matrix(a.tolist()))
     w, x, y, z = np.moveaxis(normalize(a), -1, 0)
     return np.stack(
         [

@@ -33,27 +33,14 @@ from typing import Any
 
 import numpy as np
 
-from bodypad.core.calibration import (
-    Calibration,
-    CalibrationParams,
-    CalibrationProcedure,
-    heading_of,
-    mount_problem,
-    yaw_quat,
-)
+from bodypad.core.calibration import Calibration, CalibrationParams, CalibrationProcedure, mount_problem
 from bodypad.core.gait import GaitDetector, GaitParams
 from bodypad.core.jump import JumpParams, JumpTracker
-from bodypad.core.kinematics import leg_chain
+from bodypad.core.kinematics import leg_chain, relative_joints
 from bodypad.core.pose import GaitState, LegGait, Pose
 from bodypad.core.rom import apply_rom, compile_limits, frame_in_range
-from bodypad.core.skeleton import (
-    JOINT_INDEX,
-    JOINTS,
-    SEGMENT_CHILD_JOINT,
-    SEGMENT_INDEX,
-    SEGMENT_NAMES,
-    SEGMENT_PARENT_JOINT,
-)
+from bodypad.core.scalar import angular_velocity, heading_rad, mul, rotate, yaw_quat
+from bodypad.core.skeleton import JOINT_INDEX, JOINTS, SEGMENT_INDEX, SEGMENT_NAMES
 from bodypad.core.steps import StepSource
 from bodypad.files.body_config import DEFAULT_BODY, BodyConfig
 
@@ -67,58 +54,18 @@ _IDENTITY = (1.0, 0.0, 0.0, 0.0)
 _LEG_ROWS = {side: tuple(SEGMENT_INDEX[n] for n in leg_chain(side)) for side in ("left", "right")}
 _ANKLE = {side: JOINT_INDEX[f"{side}_ankle"] for side in ("left", "right")}
 _CHEST = SEGMENT_INDEX["chest"]
-#: Segments parents first, as (segment, parent joint, child joint): eq. (8) joint by joint.
-_TREE = tuple(zip(range(_N), SEGMENT_PARENT_JOINT.tolist(), SEGMENT_CHILD_JOINT.tolist(), strict=True))
 _N_JOINTS = len(JOINTS)
 
-# The per-tick path works on plain floats, quaternions as 4-sequences (w, x, y, z): on 14 segments
-# that is several times faster than numpy calls, each with its fixed overhead. The formulas are those of
-# `bodypad.core.quat.multiply` and `bodypad.core.kinematics.rotate`, operation for operation.
-
-
-def _qmul(a: Any, b: Any) -> tuple[float, float, float, float]:
-    """``a ⊗ b`` (`bodypad.core.quat.multiply`)."""
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
-
-
-def _yaw(yaw_rad: float) -> tuple[float, float, float, float]:
-    """`bodypad.core.calibration.yaw_quat` of one angle."""
-    return (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
-
-
-def _offsets(quats: list[Any], rest: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
-    """Rotated segment vectors ``Q_S ⊗ V_S ⊗ Q_S⁻¹`` (eq. 6), `bodypad.core.kinematics.rotate` per segment."""
-    out: list[tuple[float, float, float]] = []
-    append = out.append
-    for (w, x, y, z), (vx, vy, vz) in zip(quats, rest, strict=True):
-        tx = 2.0 * (y * vz - z * vy)
-        ty = 2.0 * (z * vx - x * vz)
-        tz = 2.0 * (x * vy - y * vx)
-        append((vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx)))
-    return out
-
-
-def _joints_rel(offsets: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
-    """Every joint relative to the pelvis joint (eq. 8, `bodypad.core.kinematics.joints_from_offsets`):
-    each segment's vector added to its parent joint, from the root outwards."""
-    joints: list[Any] = [(0.0, 0.0, 0.0)] * _N_JOINTS
-    for s, parent, child in _TREE:
-        px, py, pz = joints[parent]
-        ox, oy, oz = offsets[s]
-        joints[child] = (px + ox, py + oy, pz + oz)
-    return joints
+# The per-tick path works on plain floats, quaternions as 4-sequences (w, x, y, z) (`bodypad.core.scalar`):
+# on 14 segments that is several times faster than numpy calls, each with its fixed overhead.
 
 
 def _rates(quats: list[Any], prev: list[Any], dt: float, order: tuple[tuple[int, int], ...]) -> np.ndarray:
-    """(14, 3) angular velocities, rad/s: the rotation vector of ``q ⊗ q_prev*`` over `dt`
-    (`bodypad.core.quat.to_rotvec`: ``θ = 2·atan2(|v|, |w|)`` along ``sign(w)·v``, ``2·v`` for tiny rotations).
+    """(14, 3) angular velocities, rad/s: `bodypad.core.scalar.angular_velocity` from `prev` to `quats`
+    over `dt`.
 
     `order` (row, earlier row or -1): every row once; a row holding the same quaternions as the earlier
     row, now and before (an unsensed segment following another), takes its rate."""
-    sqrt, atan2 = math.sqrt, math.atan2
     out: list[Any] = [None] * _N
     for i, j in order:
         a = quats[i]
@@ -126,18 +73,7 @@ def _rates(quats: list[Any], prev: list[Any], dt: float, order: tuple[tuple[int,
         if j >= 0 and a is quats[j] and b is prev[j]:
             out[i] = out[j]
             continue
-        w1, x1, y1, z1 = a
-        w2, x2, y2, z2 = b
-        # q ⊗ q_prev* with the conjugate's signs folded in (the same operations as `quat.multiply`)
-        w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
-        x = x1 * w2 - w1 * x2 - y1 * z2 + z1 * y2
-        y = x1 * z2 - w1 * y2 + y1 * w2 - z1 * x2
-        z = -w1 * z2 - x1 * y2 + y1 * x2 + z1 * w2
-        s = sqrt(x * x + z * z + y * y)  # |v|, summed in the order numpy's einsum("ij,ij->i") sums it
-        k = 2.0 * atan2(s, abs(w)) / s if s > 1e-8 else 2.0
-        if w < 0.0:
-            k = -k
-        out[i] = ((k * x) / dt, (k * y) / dt, (k * z) / dt)
+        out[i] = angular_velocity(a, b, dt)
     flat: list[float] = []
     for r in out:
         flat += r
@@ -281,19 +217,20 @@ class SkeletonStage:
         seg, fresh, pelvis_q = self._segments(t, quats)
         if self._recenter_pending:
             self._recenter_pending = False
-            heading = heading_of(*pelvis_q)
+            heading = heading_rad(pelvis_q)
             self._recenter_yaw -= heading
-            g = _yaw(-heading)
-            seg = [_qmul(g, q) for q in seg]
-            pelvis_q = _qmul(g, pelvis_q)
+            g = yaw_quat(-heading)
+            seg = [mul(g, q) for q in seg]
+            pelvis_q = mul(g, pelvis_q)
             self._reset_root()
         if seg is self._posed_from:  # uncalibrated, at rest and in range: the same as at the last tick
             shown_quats, shown, offsets, body = self._posed
             shown, flagged, joint_flagged, any_flagged = shown.copy(), np.zeros(_N, dtype=bool), self._no_flags, False
         else:
             shown_quats, shown, flagged, joint_flagged, any_flagged = self._rom(seg, pelvis_q)
-            offsets = _offsets(shown_quats, self._rest)
-            body = _joints_rel(offsets)  # every joint relative to the pelvis joint, eq. (8)
+            # rotated segment vectors Q_S ⊗ V_S ⊗ Q_S⁻¹ (eq. 6), then every joint relative to the pelvis joint (eq. 8)
+            offsets = [rotate(q, v) for q, v in zip(shown_quats, self._rest, strict=True)]
+            body = relative_joints(offsets)
             if self._cal is None and not any_flagged:  # `_segments` gives these same lists until a recenter
                 self._posed_from = seg
                 self._posed = (shown_quats, shown, offsets, body)
@@ -398,7 +335,7 @@ class SkeletonStage:
         Uncalibrated, every segment is at rest: the same lists (`_at_rest`) until the recenter yaw changes."""
         yaw = self._recenter_yaw
         if self._g is None or self._g[0] != yaw:
-            self._g = (yaw, tuple(yaw_quat(yaw).tolist()))
+            self._g = (yaw, yaw_quat(yaw))
             self._at_rest = None
         g = self._g[1]
         if self._cal is None:
@@ -435,12 +372,12 @@ class SkeletonStage:
         mode = self.body.pelvis
         if mode in ("chest", "chest_heading") and "chest" in sensed:
             chest = seg[_CHEST]
-            pelvis = chest if mode == "chest" else _yaw(heading_of(*chest))
+            pelvis = chest if mode == "chest" else yaw_quat(heading_rad(chest))
         elif mode == "sensor" and "pelvis" in sensed:
             pelvis = pelvis_sensor
         elif mode == "thighs_heading" and sensed & {"left_thigh", "right_thigh"}:
-            hs = [heading_of(*seg[SEGMENT_INDEX[s]]) for s in ("left_thigh", "right_thigh") if s in sensed]
-            pelvis = _yaw(float(np.arctan2(np.mean(np.sin(hs)), np.mean(np.cos(hs)))))
+            hs = [heading_rad(seg[SEGMENT_INDEX[s]]) for s in ("left_thigh", "right_thigh") if s in sensed]
+            pelvis = yaw_quat(float(np.arctan2(np.mean(np.sin(hs)), np.mean(np.cos(hs)))))
         else:
             pelvis = g
         for i, follows in self._follow:
@@ -474,13 +411,7 @@ class SkeletonStage:
         acc = getattr(value, "acc_m_s2", None)
         force = None
         if sid is not None and acc and sid in acc and sid in value.quat:
-            w, x, y, z = np.asarray(value.quat[sid], dtype=np.float64).tolist()
-            vx, vy, vz = map(float, acc[sid])
-            # q ⊗ (0, f) ⊗ q*, `bodypad.core.kinematics.rotate`
-            tx = 2.0 * (y * vz - z * vy)
-            ty = 2.0 * (z * vx - x * vz)
-            tz = 2.0 * (x * vy - y * vx)
-            force = (vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx))
+            force = rotate(np.asarray(value.quat[sid], dtype=np.float64).tolist(), [float(f) for f in acc[sid]])
         before = self.jump.state
         state = self.jump.update(t, force)
         if before == "ground" and state != "ground":
