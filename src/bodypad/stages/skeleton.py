@@ -11,15 +11,11 @@ Each tick (`Orientations` from the fusion stage):
 4. gait (`bodypad.core.gait`, paper Algorithm 3): heel strikes from foot sensors when both feet carry
    one, else from the leg segments (ankle heights), else from a lower-back or chest sensor
    (`bodypad.core.steps`);
-5. the root: inverse kinematics up the support leg from its planted ankle (paper eq. 9), then
-   forward kinematics from the pelvis (eq. 6-8). On a support switch the new support ankle is
-   planted where it is, so the body does not jump; a planted ankle's height eases to the standing
-   ankle height (``FLOOR_EASE_S``) so the body does not drift up or down;
-6. jumps (`bodypad.core.jump`): while the trunk sensor (lower back, else chest) is in free fall the
-   body is airborne: the root leaves the planted foot and follows the ballistic rise from the
-   take-off (speed from the trunk's vertical acceleration over the push-off), horizontally where it
-   took off; both legs are reported in swing (the features' ``body.airborne``). At the landing the
-   support ankle is planted on the floor (ankle height) below where it comes down.
+5. the root (`bodypad.core.locomotion`): inverse kinematics up the support leg from its planted
+   ankle (paper eq. 9), then forward kinematics from the pelvis (eq. 6-8);
+6. jumps (`bodypad.core.jump`, `bodypad.core.locomotion`): while the trunk sensor (lower back, else
+   chest) is in free fall the body is airborne: the root follows the ballistic rise from the take-off,
+   and both legs are reported in swing (the features' ``body.airborne``).
 
 `recenter()` turns the whole body about the vertical so that the pelvis faces +x (and puts it back
 over the origin) at the next tick, without a full calibration. A profile's ``recenter`` action
@@ -35,24 +31,22 @@ import numpy as np
 
 from bodypad.core.calibration import Calibration, CalibrationParams, CalibrationProcedure, mount_problem
 from bodypad.core.gait import GaitDetector, GaitParams
-from bodypad.core.jump import JumpParams, JumpTracker
+from bodypad.core.jump import JumpParams
 from bodypad.core.kinematics import leg_chain, relative_joints
+from bodypad.core.locomotion import Locomotion
 from bodypad.core.pose import GaitState, LegGait, Pose
 from bodypad.core.rom import apply_rom, compile_limits, frame_in_range
 from bodypad.core.scalar import angular_velocity, heading_rad, mul, rotate, yaw_quat
-from bodypad.core.skeleton import JOINT_INDEX, JOINTS, SEGMENT_INDEX, SEGMENT_NAMES
+from bodypad.core.skeleton import JOINTS, SEGMENT_INDEX, SEGMENT_NAMES
 from bodypad.core.steps import StepSource
 from bodypad.files.body_config import DEFAULT_BODY, BodyConfig
 
-#: Time constant (s) with which a planted ankle's height eases to the standing ankle height.
-FLOOR_EASE_S = 0.5
 #: A segment out of its range of motion this long (s) in a row is reported.
 IMPLAUSIBLE_RUN_S = 1.0
 _N = len(SEGMENT_NAMES)
 _IDENTITY = (1.0, 0.0, 0.0, 0.0)
 #: Per leg, the rows of its shin, thigh and pelvis segments (ankle to pelvis joint).
 _LEG_ROWS = {side: tuple(SEGMENT_INDEX[n] for n in leg_chain(side)) for side in ("left", "right")}
-_ANKLE = {side: JOINT_INDEX[f"{side}_ankle"] for side in ("left", "right")}
 _CHEST = SEGMENT_INDEX["chest"]
 _N_JOINTS = len(JOINTS)
 
@@ -80,6 +74,35 @@ def _rates(quats: list[Any], prev: list[Any], dt: float, order: tuple[tuple[int,
     return np.array(flat).reshape(_N, 3)
 
 
+class _CalibrationCache:
+    """What the stage derives from the calibration in use and the recenter yaw alone, built as it is first
+    needed and kept while both stay the same. The key: ``(calibration_id, recenter_yaw_rad)``, where
+    `calibration_id` counts the calibrations loaded (0: uncalibrated)."""
+
+    __slots__ = ("calibration_id", "recenter_yaw_rad", "g", "sensors", "at_rest", "posed", "rest_rate", "rested")
+
+    def __init__(self, calibration_id: int, recenter_yaw_rad: float) -> None:
+        self.calibration_id = calibration_id
+        self.recenter_yaw_rad = recenter_yaw_rad
+        #: G, the recenter turn about world z, (w, x, y, z).
+        self.g = yaw_quat(recenter_yaw_rad)
+        #: Calibrated: the sensors the calibration covers (`SkeletonStage._calibrated_sensors`).
+        self.sensors: tuple[list[int], list[str], list[int], np.ndarray, frozenset[int], frozenset[str]] | None = None
+        #: Uncalibrated: the segments, their fresh flags and the pelvis, every segment at rest.
+        self.at_rest: tuple[list[Any], list[bool], Any] | None = None
+        #: Uncalibrated and in range: `at_rest` posed, (shown quats, shown (14, 4), offsets, joints from the root).
+        self.posed: tuple[list[Any], np.ndarray, list[Any], list[Any]] | None = None
+        #: (14, 3) rates, rad/s, from `at_rest` to itself: identities and turns about z, whose rotation
+        #: from one tick to the next has exact zeros for its vector part, so the same for any time step.
+        self.rest_rate: np.ndarray | None = None
+        #: Whether the last tick showed `at_rest`'s segments.
+        self.rested = False
+
+    def holds(self, calibration_id: int, recenter_yaw_rad: float) -> bool:
+        """Whether this is the cache of that key."""
+        return self.calibration_id == calibration_id and self.recenter_yaw_rad == recenter_yaw_rad
+
+
 class SkeletonStage:
     """Pipeline stage ``skeleton``: `Orientations` in, `Pose` out (None before any sensor is seen).
 
@@ -97,7 +120,6 @@ class SkeletonStage:
         self.skeleton = body.skeleton()
         self.rest = self.skeleton.rest_vectors_m
         self._rest = [tuple(v) for v in self.rest.tolist()]
-        self._floor_m = self.skeleton.lengths_m["ankle_height_m"]
         self.stale_after_s = stale_after_s
         self.rom_clamp = rom_clamp
         self.calibration_params = calibration_params
@@ -115,23 +137,22 @@ class SkeletonStage:
             order.append((i, f if f >= 0 else first.get(f, -1)))
             first.setdefault(f, i)
         self._rate_order = tuple(order)
-        self._apply_key: tuple[Calibration, float] | None = None
-        self._g: tuple[float, tuple[float, ...]] | None = None
-        self._at_rest: tuple[list[Any], list[bool], Any] | None = None
-        self._posed_from: list[Any] | None = None  # the segments at rest, posed in `_posed`
-        self._posed: tuple[Any, ...] = ()
-        self._rest_rate: tuple[list[Any], np.ndarray] | None = None
-        self.jump = JumpTracker(jump_params)
+        #: Root placement and jump flight; `jump` its flight detector.
+        self.locomotion = Locomotion(self.skeleton.pelvis_height_m, self.skeleton.lengths_m["ankle_height_m"],
+                                     jump_params)
+        self.jump = self.locomotion.jump
         sites = {b.segment: b.sensor_id for b in body.sensors}
         self._trunk_sensor = sites.get("pelvis", sites.get("chest"))
         self.steps = StepSource.for_sites(body.segment_by_sensor)
         self._legs_sensed = self.steps is not None or any(b.segment.endswith(("thigh", "shin")) for b in body.sensors)
         self._procedure: CalibrationProcedure | None = None
         self._cal: Calibration | None = None
+        self._calibration_id = 0  # calibrations loaded, the first part of `_CalibrationCache`'s key
         self._cal_state = "uncalibrated"
         self._cal_message = "not calibrated: run `bodypad calibrate` or stand in the N-pose and calibrate"
         self._recenter_yaw = 0.0
         self._recenter_pending = False
+        self._cache = _CalibrationCache(0, self._recenter_yaw)
         self._last_seen: dict[int, float] = {}
         self._prev: tuple[float, np.ndarray] | None = None
         self._prev_quats: list[Any] = []
@@ -155,6 +176,7 @@ class SkeletonStage:
     def load_calibration(self, cal: Calibration) -> None:
         """Use a calibration result (from `bodypad.files.calibration.load_calibration`)."""
         self._cal = cal
+        self._calibration_id += 1
         self._recenter_yaw = cal.recenter_yaw_rad
         self._cal_state = "calibrated"
         unresolved = [s.segment.replace("_", " ") for s in cal.sensors.values() if not s.heading_resolved]
@@ -195,12 +217,9 @@ class SkeletonStage:
             self.recenter()
 
     def _reset_root(self) -> None:
-        self._pelvis_m = [0.0, 0.0, float(self.skeleton.pelvis_height_m)]
-        self._plant: tuple[str, list[float]] | None = None
+        """Stand over the origin, on the ground, with no earlier tick to take rates from."""
+        self.locomotion.reset()
         self._prev = None
-        self._takeoff_m: list[float] | None = None
-        self._landed = False
-        self.jump.reset()
 
     # --- per tick ------------------------------------------------------------------------------
 
@@ -214,7 +233,9 @@ class SkeletonStage:
             last_seen[sid] = t
         if self._procedure is not None:
             self._run_procedure(t, quats)
-        seg, fresh, pelvis_q = self._segments(t, quats)
+        cache = self._current_cache()
+        seg, fresh, pelvis_q = self._segments(t, quats, cache)
+        resting = self._cal is None  # `seg` is `cache.at_rest`'s, the same lists at every tick
         if self._recenter_pending:
             self._recenter_pending = False
             heading = heading_rad(pelvis_q)
@@ -223,17 +244,18 @@ class SkeletonStage:
             seg = [mul(g, q) for q in seg]
             pelvis_q = mul(g, pelvis_q)
             self._reset_root()
-        if seg is self._posed_from:  # uncalibrated, at rest and in range: the same as at the last tick
-            shown_quats, shown, offsets, body = self._posed
+            resting = False
+        if resting and cache.posed is not None:  # at rest and in range: the same as at the last tick
+            shown_quats, shown, offsets, body = cache.posed
             shown, flagged, joint_flagged, any_flagged = shown.copy(), np.zeros(_N, dtype=bool), self._no_flags, False
         else:
             shown_quats, shown, flagged, joint_flagged, any_flagged = self._rom(seg, pelvis_q)
             # rotated segment vectors Q_S ⊗ V_S ⊗ Q_S⁻¹ (eq. 6), then every joint relative to the pelvis joint (eq. 8)
             offsets = [rotate(q, v) for q, v in zip(shown_quats, self._rest, strict=True)]
             body = relative_joints(offsets)
-            if self._cal is None and not any_flagged:  # `_segments` gives these same lists until a recenter
-                self._posed_from = seg
-                self._posed = (shown_quats, shown, offsets, body)
+            resting = resting and not any_flagged  # shown as they are
+            if resting:  # a copy: `shown` goes out in this tick's pose
+                cache.posed = (shown_quats, shown.copy(), offsets, body)
         self._watch_rom(t, joint_flagged, any_flagged)
         gait = None
         if self.steps is not None:
@@ -244,15 +266,13 @@ class SkeletonStage:
                              all(t - last_seen.get(sid, -math.inf) <= stale for sid in self.steps.sensor_ids.values()))
         elif self._legs_sensed:
             gait = self.gait.update(t, self._ankle_heights(offsets))
-        if self._flight(t, value) == "airborne" and self._takeoff_m is not None:
-            root = self._fly(t)
-            if gait is not None:  # both feet off the ground
-                gait = GaitState(LegGait("swing", gait.left.heel_strikes_s),
-                                 LegGait("swing", gait.right.heel_strikes_s), gait.support, gait.walking,
-                                 gait.cadence_steps_min, gait.source, gait.sensors_fresh)
-        else:
-            root = self._place(t, body, gait.support if gait is not None else "left",
-                               gait is None or getattr(gait, gait.support).phase == "stance")
+        support, support_down = ("left", True) if gait is None else (gait.support,
+                                                                     getattr(gait, gait.support).phase == "stance")
+        root, airborne = self.locomotion.update(t, body, support, support_down, self._trunk_force(value))
+        if airborne and gait is not None:  # both feet off the ground
+            gait = GaitState(LegGait("swing", gait.left.heel_strikes_s),
+                             LegGait("swing", gait.right.heel_strikes_s), gait.support, gait.walking,
+                             gait.cadence_steps_min, gait.source, gait.sensors_fresh)
         rx, ry, rz = root
         flat: list[float] = []
         for bx, by, bz in body:
@@ -261,14 +281,13 @@ class SkeletonStage:
         prev = self._prev
         if prev is None or not t > prev[0]:
             rate = np.zeros((_N, 3))
-        elif shown_quats is self._prev_quats and self._at_rest is not None and shown_quats is self._at_rest[0]:
-            # still at rest: identities and turns about z, whose rotation since the last tick has exact zeros
-            # for its vector part, so the rates are the same whatever the time step
-            if self._rest_rate is None or self._rest_rate[0] is not shown_quats:
-                self._rest_rate = (shown_quats, _rates(shown_quats, shown_quats, 1.0, self._rate_order))
-            rate = self._rest_rate[1].copy()
+        elif resting and cache.rested:  # still at rest
+            if cache.rest_rate is None:
+                cache.rest_rate = _rates(shown_quats, shown_quats, 1.0, self._rate_order)
+            rate = cache.rest_rate.copy()
         else:
             rate = _rates(shown_quats, self._prev_quats, t - prev[0], self._rate_order)
+        cache.rested = resting
         self._prev = (t, shown)
         self._prev_quats = shown_quats
         self.frames += 1
@@ -304,14 +323,21 @@ class SkeletonStage:
         elif state == "failed":
             self._procedure = None
 
-    def _calibrated_sensors(self) -> tuple[list[int], list[str], list[int], np.ndarray, frozenset[int], frozenset[str]]:
+    def _current_cache(self) -> _CalibrationCache:
+        """The cache of the calibration in use and the recenter yaw, new when either has changed."""
+        cache = self._cache
+        if not cache.holds(self._calibration_id, self._recenter_yaw):
+            cache = self._cache = _CalibrationCache(self._calibration_id, self._recenter_yaw)
+        return cache
+
+    def _calibrated_sensors(self, cache: _CalibrationCache) -> tuple[list[int], list[str], list[int], np.ndarray,
+                                                            frozenset[int], frozenset[str]]:
         """The sensors the calibration covers, in body order: ids, sites, segment rows (-1: the pelvis
         sensor of ``pelvis: sensor``), (k, 4, 4) matrices ``A`` with ``A @ q_s = G ⊗ W⁻¹ ⊗ q_s ⊗ M⁻¹``,
-        and the ids and the sites as sets; rebuilt only when the calibration or the recenter yaw changes."""
+        and the ids and the sites as sets; built once per `cache`."""
         cal = self._cal
         assert cal is not None
-        key = self._apply_key
-        if key is None or key[0] is not cal or key[1] != self._recenter_yaw:
+        if cache.sensors is None:
             ids, sites, rows = [], [], []
             for b in self.body.sensors:
                 if b.sensor_id not in cal.sensors:
@@ -324,28 +350,24 @@ class SkeletonStage:
                     continue
                 ids.append(b.sensor_id)
                 sites.append(b.segment)
-            mats = np.array([cal.sensors[i].segment_matrix(self._recenter_yaw) for i in ids]).reshape(-1, 4, 4)
-            self._apply = (ids, sites, rows, mats, frozenset(ids), frozenset(sites))
-            self._apply_key = (cal, self._recenter_yaw)
-        return self._apply
+            mats = np.array([cal.sensors[i].segment_matrix(cache.recenter_yaw_rad) for i in ids]).reshape(-1, 4, 4)
+            cache.sensors = (ids, sites, rows, mats, frozenset(ids), frozenset(sites))
+        return cache.sensors
 
-    def _segments(self, t: float, quats: dict[int, np.ndarray]) -> tuple[list[Any], list[bool], Any]:
+    def _segments(self, t: float, quats: dict[int, np.ndarray],
+                  cache: _CalibrationCache) -> tuple[list[Any], list[bool], Any]:
         """The 14 segment orientations, which of them a fresh sensor drove, and the pelvis orientation.
 
-        Uncalibrated, every segment is at rest: the same lists (`_at_rest`) until the recenter yaw changes."""
-        yaw = self._recenter_yaw
-        if self._g is None or self._g[0] != yaw:
-            self._g = (yaw, yaw_quat(yaw))
-            self._at_rest = None
-        g = self._g[1]
+        Uncalibrated, every segment is at rest: the same lists (`cache.at_rest`) at every tick."""
+        g = cache.g
         if self._cal is None:
-            if self._at_rest is None:
-                self._at_rest = self._complete([_IDENTITY] * _N, [False] * _N, frozenset(), g, g)
-            return self._at_rest
+            if cache.at_rest is None:
+                cache.at_rest = self._complete([_IDENTITY] * _N, [False] * _N, frozenset(), g, g)
+            return cache.at_rest
         seg: list[Any] = [_IDENTITY] * _N
         fresh = [False] * _N
         pelvis_sensor = g
-        ids, sites, rows, mats, id_set, site_set = self._calibrated_sensors()
+        ids, sites, rows, mats, id_set, site_set = self._calibrated_sensors(cache)
         sensed = site_set
         if not quats.keys() >= id_set:  # some calibrated sensor has no orientation yet
             have = [k for k, sid in enumerate(ids) if sid in quats]
@@ -405,50 +427,14 @@ class SkeletonStage:
         return {"left": offsets[ls][2] + offsets[lt][2] + offsets[lp][2],
                 "right": offsets[rs][2] + offsets[rt][2] + offsets[rp][2]}
 
-    def _flight(self, t: float, value: Any) -> str:
-        """Feed the jump tracker the trunk sensor's specific force (world frame); returns its state."""
+    def _trunk_force(self, value: Any) -> tuple[float, float, float] | None:
+        """The trunk sensor's specific force this tick, world frame (m/s², ``q ⊗ (0, f) ⊗ q*``), or None
+        without a new sample."""
         sid = self._trunk_sensor
         acc = getattr(value, "acc_m_s2", None)
-        force = None
         if sid is not None and acc and sid in acc and sid in value.quat:
-            force = rotate(np.asarray(value.quat[sid], dtype=np.float64).tolist(), [float(f) for f in acc[sid]])
-        before = self.jump.state
-        state = self.jump.update(t, force)
-        if before == "ground" and state != "ground":
-            self._takeoff_m = list(self._pelvis_m)  # the root at the last tick on the ground
-        elif before == "airborne" and state == "ground":
-            self._plant = None  # landed: the support ankle is planted on the floor where it comes down
-            self._landed = True
-            self._takeoff_m = None
-        return state
-
-    def _fly(self, t: float) -> list[float]:
-        """The body in the air: the root on its ballistic rise above the take-off point."""
-        assert self._takeoff_m is not None
-        x, y, z = self._takeoff_m
-        self._pelvis_m = [x + 0.0, y + 0.0, z + self.jump.rise_m(t)]
-        return self._pelvis_m
-
-    def _place(self, t: float, body: list[tuple[float, float, float]], support: str, support_down: bool) -> list[float]:
-        """The root (pelvis joint) from the planted support ankle; `body` every joint relative to the root."""
-        ax, ay, az = body[_ANKLE[support]]
-        if self._plant is None or self._plant[0] != support:
-            # plant the new support ankle where it is now: no jump at the switch
-            px, py, pz = self._pelvis_m
-            self._plant = (support, [px + ax, py + ay, pz + az])
-            self._plant_t = t
-            if self._landed:  # back from a jump: the foot is on the floor, whatever the flight estimate said
-                self._plant[1][2] = self._floor_m
-                self._landed = False
-        _, plant = self._plant
-        if support_down:
-            dt = max(t - self._plant_t, 0.0)
-            floor = self._floor_m
-            plant[2] += (floor - plant[2]) * min(1.0, dt / FLOOR_EASE_S)
-        self._plant_t = t
-        # eq. (9) up the support leg; eq. (8) from the pelvis follows
-        self._pelvis_m = [plant[0] - ax, plant[1] - ay, plant[2] - az]
-        return self._pelvis_m
+            return rotate(np.asarray(value.quat[sid], dtype=np.float64).tolist(), [float(f) for f in acc[sid]])
+        return None
 
     # --- pipeline ------------------------------------------------------------------------------
 
