@@ -14,7 +14,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from bodypad.core import calibration, scalar
+from bodypad.core import calibration, features, scalar
 from bodypad.core import quat as Q
 from bodypad.core.kinematics import joints_from_offsets, relative_joints
 from bodypad.core.skeleton import Skeleton, forward_kinematics
@@ -33,7 +33,7 @@ def _rows(kernel, *arrays):
 
 
 class Scalar:
-    """`bodypad.core.scalar`, one quaternion or vector per call."""
+    """`bodypad.core.scalar`, one quaternion or vector per call (`angular_velocities`: the rows in one call)."""
 
     mul = staticmethod(lambda a, b: _rows(scalar.mul, a, b))
     conj_mul = staticmethod(lambda a, b: _rows(scalar.conj_mul, a, b))
@@ -44,7 +44,8 @@ class Scalar:
     rotvec = staticmethod(lambda q: _rows(scalar.rotvec, q))
     heading = staticmethod(lambda q: _rows(scalar.heading_rad, q))
     yaw_quat = staticmethod(lambda yaw: _rows(scalar.yaw_quat, yaw))
-    angular_velocity = staticmethod(lambda q, prev, dt: _rows(lambda a, b: scalar.angular_velocity(a, b, dt), q, prev))
+    angular_velocity = staticmethod(
+        lambda q, prev, dt: np.array(scalar.angular_velocities(q.tolist(), prev.tolist(), dt)))
     joints = staticmethod(lambda offsets: _rows(relative_joints, offsets))
 
 
@@ -191,6 +192,25 @@ def test_the_kernels_that_follow_their_twins_operation_for_operation_agree_bit_f
     np.testing.assert_array_equal(Scalar.rotate(q, v), Batch.rotate(q, v))
 
 
+@given(pairs(quats_n), st.floats(1e-3, 0.1))
+def test_angular_velocity_is_the_rotation_vector_of_mul_conj_bit_for_bit(pair, dt_s):
+    quats, prev = (a.tolist() for a in pair)
+    for q, p, rate in zip(quats, prev, scalar.angular_velocities(quats, prev, dt_s), strict=True):
+        w, x, y, z = scalar.mul_conj(q, p)
+        s = math.sqrt(x * x + z * z + y * y)  # the order of its docstring
+        k = 2.0 * math.atan2(s, abs(w)) / s if s > 1e-8 else 2.0
+        k = -k if w < 0.0 else k
+        assert rate == ((k * x) / dt_s, (k * y) / dt_s, (k * z) / dt_s)
+
+
+def test_angular_velocities_reuse_a_row_only_for_the_same_quaternion_objects():
+    a, b = (0.9, 0.1, -0.3, 0.2), (0.8, 0.3, 0.1, -0.4)
+    quats, prev = [a, a, (*a,)], [b, b, b]  # row 2 equals row 0 in value only
+    order = ((0, -1), (1, 0), (2, 0))
+    rates = scalar.angular_velocities(quats, prev, 0.01, order)
+    assert rates[1] is rates[0] and rates[2] is not rates[0] and rates[2] == rates[0]
+
+
 @settings(max_examples=50)
 @given(quats, quats, st.floats(1e-3, 0.1))
 def test_the_other_kernels_agree_with_their_twins_to_rounding(q, prev, dt_s):
@@ -210,6 +230,20 @@ def test_the_one_quaternion_fast_paths_of_the_batch_functions_are_the_kernels():
     assert Q.to_matrix(a).tolist() == [list(r) for r in scalar.to_matrix(a.tolist())]
     assert calibration.heading_rad(a) == scalar.heading_rad(a.tolist())
     assert calibration.yaw_quat(0.7).tolist() == list(scalar.yaw_quat(0.7))
+
+
+@given(quats, st.floats(0.5, 2.0))
+def test_the_features_read_the_entries_of_to_matrix_bit_for_bit(q, scale):
+    for row in (q * scale).tolist():
+        (m00, _, m02), (m10, _, m12), (m20, m21, m22) = scalar.to_matrix(row)
+        assert features.zyx_deg(row) == (math.degrees(math.atan2(m10, m00)),
+                                         math.degrees(math.asin(scalar.clamp_unit(-m20))),
+                                         math.degrees(math.atan2(m21, m22)))
+        roll, pitch, heading = features.lean_deg(row)
+        h = math.radians(heading)
+        cos_h, sin_h = math.cos(h), math.sin(h)
+        assert (roll, pitch) == (math.degrees(math.atan2(-(m02 * -sin_h + m12 * cos_h), m22)),
+                                 math.degrees(math.atan2(m02 * cos_h + m12 * sin_h, m22)))
 
 
 # --------------------------------------------------------------------------------------- 3-vectors

@@ -227,12 +227,6 @@ def _sum_rows(rows: list[tuple[float, float, float]], start: int, cut: float,
     return sx, sy, n
 
 
-def _angle_deg(a: list[float], b: list[float]) -> float:
-    """`bodypad.core.quat.angle_between` of two quaternions given as floats, in degrees: the angle of
-    ``a ⊗ b*``."""
-    return scalar.angle_rad(scalar.mul_conj(a, b)) * _RAD_TO_DEG
-
-
 def _max_or_nan(values: list[float]) -> tuple[int, float]:
     """Index and value of the largest of `values` (the first on a tie), or of the first NaN (`np.argmax`)."""
     if not values:
@@ -389,7 +383,9 @@ class CalibrationProcedure:
             buf.q.setdefault(sid, []).append(q)
         # restart the window when anything has turned too far from the window's first sample
         sids = list(buf.q)
-        k, worst = _max_or_nan([_angle_deg(buf.q[s][-1], buf.q[s][0]) for s in sids])
+        # how far each sensor turned over the hold: the angle of last ⊗ first*, degrees
+        k, worst = _max_or_nan([scalar.angle_rad(scalar.mul_conj(buf.q[s][-1], buf.q[s][0])) * _RAD_TO_DEG
+                                for s in sids])
         worst_sid = sids[k]
         if worst > p.still_deg:
             self.message = f"hold still: {self.segments[worst_sid].replace('_', ' ')} moved {worst:.0f}°"
@@ -422,7 +418,7 @@ class CalibrationProcedure:
         for sid in sids:
             q = quats[sid]
             rx, ry, rz = scalar.rotvec(scalar.mul_conj(q, n_pose[sid]))
-            turn_deg = _angle_deg(q, anchor.get(sid, q))
+            turn_deg = scalar.angle_rad(scalar.mul_conj(q, anchor.get(sid, q))) * _RAD_TO_DEG
             cue = motion.get(sid)
             if cue is None:
                 cue = motion[sid] = _CueMean(self._cue_of(sid)[0])

@@ -55,7 +55,7 @@ import numpy as np
 
 from bodypad.core.feature_catalog import Feature
 from bodypad.core.pose import Pose
-from bodypad.core.scalar import clamp_unit, conj_mul, norm, sub, to_matrix, vector_angle_rad
+from bodypad.core.scalar import clamp_unit, conj_mul, norm, sub, vector_angle_rad
 from bodypad.core.skeleton import JOINT_INDEX, SEGMENT_INDEX
 
 SIDES = ("left", "right")
@@ -236,12 +236,16 @@ def heading_deg(q: Vector) -> float:
 
 
 # The geometry below works on plain floats (`bodypad.core.scalar`): for one 3-vector or quaternion per
-# call, math on floats is several times faster than numpy's per-call overhead.
+# call, math on floats is several times faster than numpy's per-call overhead. `_lean` and `zyx_deg`
+# compute only the entries of the rotation matrix (`bodypad.core.scalar.to_matrix`) that they read.
 def _lean(q: Vector) -> tuple[float, float, float, float, float]:
     """`lean_deg` of the chest, and the cosine and sine of its heading (the heading frame's forward)."""
     h = heading_deg(q)
-    m = to_matrix(q)
-    up_x, up_y, up_z = m[0][2], m[1][2], m[2][2]  # the up axis R·z, the matrix's last column
+    w, x, y, z = q
+    n2 = w * w + x * x + y * y + z * z
+    s = 2.0 / n2 if n2 > 0.0 else float("nan")
+    # the up axis R·z, the matrix's last column
+    up_x, up_y, up_z = s * (x * z + w * y), s * (y * z - w * x), 1 - s * (x * x + y * y)
     hr = math.radians(h)
     cos_h, sin_h = math.cos(hr), math.sin(hr)
     u_f = up_x * cos_h + up_y * sin_h  # along forward (cos h, sin h, 0)
@@ -258,21 +262,22 @@ def lean_deg(q_chest: Vector) -> tuple[float, float, float]:
 def zyx_deg(q: Vector) -> tuple[float, float, float]:
     """Intrinsic z-y-x angles ``(yaw, pitch, roll)`` in degrees of ``R = Rz(yaw)·Ry(p)·Rx(roll)``,
     with pitch reported positive looking down: the rotation about +y that takes forward (x) down."""
-    (m00, _, _), (m10, _, _), (m20, m21, m22) = to_matrix(q)
+    w, x, y, z = q
+    n2 = w * w + x * x + y * y + z * z
+    s = 2.0 / n2 if n2 > 0.0 else float("nan")
+    # the matrix's first column and last row
+    m00, m10, m20 = 1 - s * (y * y + z * z), s * (x * y + w * z), s * (x * z - w * y)
+    m21, m22 = s * (y * z + w * x), 1 - s * (x * x + y * y)
     yaw = math.atan2(m10, m00)
     pitch = math.asin(clamp_unit(-m20))
     roll = math.atan2(m21, m22)
     return math.degrees(yaw), math.degrees(pitch), math.degrees(roll)
 
 
-def _angle_deg(a: Vector, b: Vector) -> float:
-    """Angle between two vectors, degrees, in [0, 180] (0 for a zero vector)."""
-    return math.degrees(vector_angle_rad(a, b))
-
-
 def _bend_deg(a: Vector, b: Vector, c: Vector) -> float:
     """How far the chain of points a -> b -> c bends at b: the angle between b - a and c - b, degrees."""
-    return _angle_deg(sub(b, a), sub(c, b))
+    return math.degrees(vector_angle_rad((b[0] - a[0], b[1] - a[1], b[2] - a[2]),
+                                         (c[0] - b[0], c[1] - b[1], c[2] - b[2])))
 
 
 def _mean_heading_deg(quats: Sequence[Vector], indices: Iterable[int]) -> float:
@@ -350,7 +355,8 @@ def compute_features(pose: Pose, state: FeatureState | None = None,
         hand, count_left, count_right = _swipe(prev, lateral, height, reach, arm_ok, t_s, dt, p,
                                                raised if above_ok else prev.raised)
         hands.append(hand)
-        elevation = _angle_deg(sub(elbow, shoulder), _DOWN)
+        upper_arm = (elbow[0] - shoulder[0], elbow[1] - shoulder[1], elbow[2] - shoulder[2])
+        elevation = math.degrees(vector_angle_rad(upper_arm, _DOWN))
         names = s.hand
         out[names.height_above_head_m] = _tuple_new(Feature, (above_head, above_ok))
         out[names.height_above_shoulder_m] = _tuple_new(Feature, (height, arm_ok))

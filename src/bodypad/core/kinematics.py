@@ -64,10 +64,11 @@ def relative_joints(offsets_m: Sequence[Sequence[float]]) -> list[scalar.Vec3]:
     """`joints_from_offsets` of one pose on plain floats: the 15 joints relative to the root (the pelvis
     joint at 0), metres, from the 14 rotated segment vectors ``Q_S ⊗ V_S ⊗ Q_S⁻¹``, each segment's vector
     added to its parent joint from the root outwards (eq. 8). Equal to `joints_from_offsets` to rounding."""
-    add = scalar.add
     joints: list[scalar.Vec3] = [(0.0, 0.0, 0.0)] * (len(SEGMENTS) + 1)
     for s, parent, child in _TREE:
-        joints[child] = add(joints[parent], offsets_m[s])
+        px, py, pz = joints[parent]
+        ox, oy, oz = offsets_m[s]
+        joints[child] = (px + ox, py + oy, pz + oz)
     return joints
 
 

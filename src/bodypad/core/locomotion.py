@@ -61,12 +61,6 @@ class Locomotion:
         `support` the support leg ("left" or "right"); `support_down` whether it is in stance (its planted
         ankle then eases to the floor); `force_world_m_s2` the trunk sensor's specific force in the world
         frame, or None without a new sample (`bodypad.core.jump.JumpTracker.update`)."""
-        if self._flight(t_s, force_world_m_s2) == "airborne" and self._takeoff_m is not None:
-            return self._fly(t_s), True
-        return self._place(t_s, body_m, support, support_down), False
-
-    def _flight(self, t_s: float, force_world_m_s2: tuple[float, float, float] | None) -> str:
-        """Feed the jump tracker; keep the take-off point, and plant afresh after a landing."""
         jump = self.jump
         before = jump.state
         state = jump.update(t_s, force_world_m_s2)
@@ -76,7 +70,9 @@ class Locomotion:
             self._plant = None  # landed: the support ankle is planted on the floor where it comes down
             self._landed = True
             self._takeoff_m = None
-        return state
+        if state == "airborne" and self._takeoff_m is not None:
+            return self._fly(t_s), True
+        return self._place(t_s, body_m, support, support_down), False
 
     def _fly(self, t_s: float) -> list[float]:
         """The body in the air: the root on its ballistic rise above the take-off point."""

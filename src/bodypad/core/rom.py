@@ -53,7 +53,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from bodypad.core import quat as Q
 from bodypad.core.quat import rotate
-from bodypad.core.scalar import conj_mul
 from bodypad.core.skeleton import SEGMENT_INDEX
 
 Array = NDArray[np.float64]
@@ -335,7 +334,13 @@ def frame_in_range(quats: list[Any], table: RomTable) -> bool:
     r2d = _RAD_TO_DEG
     eps = _EPS_DEG
     for parent, child, d0z, side, cone, lim, accept, twist in table.scalar:
-        w, x, y, z = conj_mul(quats[parent], quats[child])  # the child seen from the parent
+        pw, px, py, pz = quats[parent]
+        cw, cx, cy, cz = quats[child]
+        # rel = parent* ⊗ child
+        w = pw * cw + px * cx + py * cy + pz * cz
+        x = pw * cx - px * cw - py * cz + pz * cy
+        y = pw * cy + px * cz - py * cw - pz * cx
+        z = pw * cz - px * cy + py * cx - pz * cw
         # d = rel ⊗ (0, 0, d0z) ⊗ rel*: the third column of rel's rotation matrix, times d0z
         dz = (1.0 - 2.0 * (x * x + y * y)) * d0z
         cos_elev = dz * d0z

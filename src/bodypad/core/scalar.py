@@ -1,4 +1,5 @@
-"""Per-tick geometry on plain floats: one quaternion or 3-vector per call.
+"""Per-tick geometry on plain floats: one quaternion or 3-vector per call (`angular_velocities`: the
+segments of one tick).
 
 Quaternions are 4-sequences ``(w, x, y, z)``, scalar first, Hamilton product (``a ⊗ b`` applies ``b``
 first); a segment-to-world ``q`` maps a vector as ``v_w = q ⊗ (0, v) ⊗ q*`` (`rotate`). Vectors are
@@ -15,10 +16,10 @@ and against scipy's `Rotation`.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from collections.abc import Sequence
+    from collections.abc import Iterable, Sequence
     from typing import TypeAlias
 
     import numpy as np
@@ -27,8 +28,8 @@ if TYPE_CHECKING:
     Floats: TypeAlias = Sequence[float] | np.ndarray
 
 __all__ = [
-    "mul", "conj_mul", "mul_conj", "rotate", "to_matrix", "yaw_quat", "heading_rad", "angle_rad", "rotvec",
-    "angular_velocity", "add", "sub", "dot", "norm", "clamp_unit", "vector_angle_rad",
+    "mul", "conj_mul", "mul_conj", "rotate", "to_matrix", "yaw_quat", "heading_rad", "angle_rad",
+    "rotvec", "angular_velocities", "add", "sub", "dot", "norm", "clamp_unit", "vector_angle_rad",
 ]
 
 Quat = tuple[float, float, float, float]
@@ -123,19 +124,42 @@ def rotvec(q: Floats) -> Vec3:
     return k * x, k * y, k * z
 
 
-def angular_velocity(q: Floats, q_prev: Floats, dt_s: float) -> Vec3:
-    """Angular velocity (rad/s; world frame for segment-to-world quaternions) turning `q_prev` into `q`
-    over `dt_s`: the rotation vector of ``q ⊗ q_prev*`` (`mul_conj`) divided by `dt_s`.
+def angular_velocities(quats: Sequence[Floats], quats_prev: Sequence[Floats], dt_s: float,
+                       order: Iterable[tuple[int, int]] | None = None) -> list[Vec3]:
+    """Angular velocity of each row (rad/s; world frame for segment-to-world quaternions) turning
+    ``quats_prev[i]`` into ``quats[i]`` over `dt_s`: the rotation vector of ``q ⊗ q_prev*`` divided by
+    `dt_s`, for all the segments of a tick in one call.
 
-    Its own operation order, not `rotvec`'s, which it matches to rounding: ``|v|²`` summed x, z, y; `w`
-    not clipped; ``k = 2·atan2(|v|, |w|) / |v|``, or exactly 2 when ``|v| <= 1e-8``, negated for
-    ``w < 0``; each component ``(k·v) / dt_s``. The skeleton stage's segment rates (`Pose`) use it."""
-    w, x, y, z = mul_conj(q, q_prev)
-    s = math.sqrt(x * x + z * z + y * y)
-    k = 2.0 * math.atan2(s, abs(w)) / s if s > 1e-8 else 2.0
-    if w < 0.0:
-        k = -k
-    return (k * x) / dt_s, (k * y) / dt_s, (k * z) / dt_s
+    `order` (row, earlier row or -1), every row once: a row whose quaternions, now and before, are the
+    same objects as the earlier row's (an unsensed segment following another) takes its result; None
+    computes every row in turn.
+
+    The product is `mul_conj`'s, written out in the loop; the rotation vector has its own operation
+    order, not `rotvec`'s, which it matches to rounding: ``|v|²`` summed x, z, y; `w` not clipped;
+    ``k = 2·atan2(|v|, |w|) / |v|``, or exactly 2 when ``|v| <= 1e-8``, negated for ``w < 0``; each
+    component ``(k·v) / dt_s``. ``tests/core/test_scalar.py`` pins both, bit for bit."""
+    sqrt, atan2 = math.sqrt, math.atan2
+    out: list[Any] = [None] * len(quats)
+    if order is None:
+        order = [(i, -1) for i in range(len(quats))]
+    for i, j in order:
+        a = quats[i]
+        b = quats_prev[i]
+        if j >= 0 and a is quats[j] and b is quats_prev[j]:
+            out[i] = out[j]
+            continue
+        w1, x1, y1, z1 = a
+        w2, x2, y2, z2 = b
+        w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
+        x = x1 * w2 - w1 * x2 - y1 * z2 + z1 * y2
+        y = x1 * z2 - w1 * y2 + y1 * w2 - z1 * x2
+        z = -w1 * z2 - x1 * y2 + y1 * x2 + z1 * w2
+        s = sqrt(x * x + z * z + y * y)
+        k = 2.0 * atan2(s, abs(w)) / s if s > 1e-8 else 2.0
+        if w < 0.0:
+            k = -k
+        out[i] = ((k * x) / dt_s, (k * y) / dt_s, (k * z) / dt_s)
+    return out
 
 
 # --------------------------------------------------------------------------------------- 3-vectors
@@ -167,9 +191,12 @@ def clamp_unit(c: float) -> float:
 
 
 def vector_angle_rad(a: Floats, b: Floats) -> float:
-    """Angle between two 3-vectors, rad in [0, π]; 0 when either is shorter than 1e-9."""
-    na = norm(a)
-    nb = norm(b)
+    """Angle between two 3-vectors, rad in [0, π]: ``acos(a·b / (|a| |b|))`` with `norm` and `dot` written
+    out; 0 when either is shorter than 1e-9."""
+    ax, ay, az = a
+    bx, by, bz = b
+    na = math.sqrt(ax * ax + ay * ay + az * az)
+    nb = math.sqrt(bx * bx + by * by + bz * bz)
     if na < 1e-9 or nb < 1e-9:
         return 0.0
-    return math.acos(clamp_unit(dot(a, b) / (na * nb)))
+    return math.acos(clamp_unit((ax * bx + ay * by + az * bz) / (na * nb)))

@@ -36,7 +36,7 @@ from bodypad.core.kinematics import leg_chain, relative_joints
 from bodypad.core.locomotion import Locomotion
 from bodypad.core.pose import GaitState, LegGait, Pose
 from bodypad.core.rom import apply_rom, compile_limits, frame_in_range
-from bodypad.core.scalar import angular_velocity, heading_rad, mul, rotate, yaw_quat
+from bodypad.core.scalar import angular_velocities, heading_rad, mul, rotate, yaw_quat
 from bodypad.core.skeleton import JOINTS, SEGMENT_INDEX, SEGMENT_NAMES
 from bodypad.core.steps import StepSource
 from bodypad.files.body_config import DEFAULT_BODY, BodyConfig
@@ -55,21 +55,10 @@ _N_JOINTS = len(JOINTS)
 
 
 def _rates(quats: list[Any], prev: list[Any], dt: float, order: tuple[tuple[int, int], ...]) -> np.ndarray:
-    """(14, 3) angular velocities, rad/s: `bodypad.core.scalar.angular_velocity` from `prev` to `quats`
-    over `dt`.
-
-    `order` (row, earlier row or -1): every row once; a row holding the same quaternions as the earlier
-    row, now and before (an unsensed segment following another), takes its rate."""
-    out: list[Any] = [None] * _N
-    for i, j in order:
-        a = quats[i]
-        b = prev[i]
-        if j >= 0 and a is quats[j] and b is prev[j]:
-            out[i] = out[j]
-            continue
-        out[i] = angular_velocity(a, b, dt)
+    """(14, 3) angular velocities, rad/s, from `prev` to `quats` over `dt`
+    (`bodypad.core.scalar.angular_velocities` in `order`)."""
     flat: list[float] = []
-    for r in out:
+    for r in angular_velocities(quats, prev, dt, order):
         flat += r
     return np.array(flat).reshape(_N, 3)
 
@@ -251,7 +240,7 @@ class SkeletonStage:
         else:
             shown_quats, shown, flagged, joint_flagged, any_flagged = self._rom(seg, pelvis_q)
             # rotated segment vectors Q_S ⊗ V_S ⊗ Q_S⁻¹ (eq. 6), then every joint relative to the pelvis joint (eq. 8)
-            offsets = [rotate(q, v) for q, v in zip(shown_quats, self._rest, strict=True)]
+            offsets = list(map(rotate, shown_quats, self._rest))
             body = relative_joints(offsets)
             resting = resting and not any_flagged  # shown as they are
             if resting:  # a copy: `shown` goes out in this tick's pose
@@ -433,7 +422,7 @@ class SkeletonStage:
         sid = self._trunk_sensor
         acc = getattr(value, "acc_m_s2", None)
         if sid is not None and acc and sid in acc and sid in value.quat:
-            return rotate(np.asarray(value.quat[sid], dtype=np.float64).tolist(), [float(f) for f in acc[sid]])
+            return rotate(np.asarray(value.quat[sid], dtype=np.float64).tolist(), tuple(map(float, acc[sid])))
         return None
 
     # --- pipeline ------------------------------------------------------------------------------
