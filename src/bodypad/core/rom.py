@@ -52,7 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from bodypad.core import quat as Q
-from bodypad.core.kinematics import rotate
+from bodypad.core.quat import rotate
 from bodypad.core.skeleton import SEGMENT_INDEX
 
 Array = NDArray[np.float64]
