@@ -28,7 +28,7 @@ SCHEMA_VERSION = 1
 SEGMENT_STATES = ("ok", "stale", "rom")
 #: Joint coordinates are sent rounded to this many decimals of a metre (10 micrometres).
 JOINT_DECIMALS = 5
-#: Optional fields a frame may carry, set with `ViewerStage.publish` (or passed to `snapshot`).
+#: Optional fields a frame may carry, set with `bodypad.viewer.feed.ViewerFeed.publish` (or passed to `snapshot`).
 OPTIONAL_FIELDS = ("sensors", "features", "rules", "calibration", "thresholds")
 
 
