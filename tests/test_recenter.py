@@ -73,7 +73,7 @@ def test_a_profile_recenter_then_the_console_r_leave_an_upright_player_at_zero()
 
 
 def test_the_request_a_profile_recenter_makes_reaches_the_neutral_only_once():
-    # The appendix of the two recenters, stage by stage: the rules stage's recenter becomes one request,
+    # The two recenters stage by stage: the rules stage's recenter becomes one request,
     # and the features stage, handed it as the pipeline hands it, owns the only neutral.
     pre = read_scenario("calibration").scripted_s
     source = open_source("sim://fps-demo?speed=max")
