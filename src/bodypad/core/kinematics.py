@@ -58,13 +58,14 @@ def joints_from_offsets(offsets_m: ArrayLike) -> Array:
 
 #: Segments parents first, as (segment, parent joint, child joint): eq. (8) joint by joint.
 _TREE = tuple(zip(range(len(SEGMENTS)), SEGMENT_PARENT_JOINT.tolist(), SEGMENT_CHILD_JOINT.tolist(), strict=True))
+_N_JOINTS = len(SEGMENTS) + 1
 
 
 def relative_joints(offsets_m: Sequence[Sequence[float]]) -> list[scalar.Vec3]:
     """`joints_from_offsets` of one pose on plain floats: the 15 joints relative to the root (the pelvis
     joint at 0), metres, from the 14 rotated segment vectors ``Q_S ⊗ V_S ⊗ Q_S⁻¹``, each segment's vector
     added to its parent joint from the root outwards (eq. 8). Equal to `joints_from_offsets` to rounding."""
-    joints: list[scalar.Vec3] = [(0.0, 0.0, 0.0)] * (len(SEGMENTS) + 1)
+    joints: list[scalar.Vec3] = [(0.0, 0.0, 0.0)] * _N_JOINTS
     for s, parent, child in _TREE:
         px, py, pz = joints[parent]
         ox, oy, oz = offsets_m[s]
