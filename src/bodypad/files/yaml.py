@@ -78,26 +78,38 @@ class LoadedDocument:
         return f"{self.source}:{line}" if line is not None else self.source
 
 
+ERROR = "error"
+WARNING = "warning"
+
+
 @dataclass(frozen=True, slots=True)
 class YamlProblem:
-    """One finding in one file. `path` is ``""`` for the document as a whole; `line` is 1-based."""
+    """One finding in one file. `path` is ``""`` for the document as a whole; `line` is 1-based;
+    `severity` `ERROR` or `WARNING` (shown as ``warning:``)."""
 
     source: str
     path: str
     message: str
     line: int | None = None
+    severity: str = ERROR
 
     def __str__(self) -> str:
         where = f"{self.source}:{self.line}" if self.line is not None else self.source
+        level = "warning: " if self.severity == WARNING else ""
         inside = f"{self.path}: " if self.path else ""
-        return f"{where}: {inside}{self.message}"
+        return f"{where}: {level}{inside}{self.message}"
+
+
+def in_file_order(problems: list[YamlProblem] | tuple[YamlProblem, ...]) -> tuple[YamlProblem, ...]:
+    """Problems in file order (by line; problems without a line first), otherwise as found."""
+    return tuple(sorted(problems, key=lambda problem: -1 if problem.line is None else problem.line))
 
 
 class YamlFileError(BodypadError):
     """A file that cannot be read or is not plain YAML; `problems` lists every finding, `str()` is the first."""
 
     def __init__(self, problems: list[YamlProblem]) -> None:
-        self.problems = tuple(sorted(problems, key=lambda p: -1 if p.line is None else p.line))
+        self.problems = in_file_order(problems)
         super().__init__(str(self.problems[0]))
 
 

@@ -9,34 +9,15 @@ profile (``rules[2].when.feature``), what was expected and what was found::
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from bodypad.errors import BodypadError
+from bodypad.files.yaml import ERROR, WARNING, YamlProblem, in_file_order
 
-ERROR = "error"
-WARNING = "warning"
+__all__ = ["ERROR", "WARNING", "ProfileError", "ProfileIssue", "sort_issues"]
 
-
-@dataclass(frozen=True, slots=True)
-class ProfileIssue:
-    """One finding in one profile file. `path` is ``""`` for the document as a whole; `line` is 1-based."""
-
-    source: str
-    path: str
-    message: str
-    line: int | None = None
-    severity: str = ERROR
-
-    def __str__(self) -> str:
-        where = f"{self.source}:{self.line}" if self.line is not None else self.source
-        level = "warning: " if self.severity == WARNING else ""
-        inside = f"{self.path}: " if self.path else ""
-        return f"{where}: {level}{inside}{self.message}"
-
-
-def sort_issues(issues: list[ProfileIssue] | tuple[ProfileIssue, ...]) -> tuple[ProfileIssue, ...]:
-    """Issues in file order (by line; issues without a line first), otherwise as found."""
-    return tuple(sorted(issues, key=lambda issue: -1 if issue.line is None else issue.line))
+#: One finding in one profile file: the YAML loader's finding, with its severity.
+ProfileIssue = YamlProblem
+#: Issues in file order (by line; issues without a line first), otherwise as found.
+sort_issues = in_file_order
 
 
 class ProfileError(BodypadError):

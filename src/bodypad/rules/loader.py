@@ -6,7 +6,7 @@ from pathlib import Path
 
 from bodypad.files import yaml as yaml_file
 from bodypad.files.yaml import LoadedDocument, YamlFileError
-from bodypad.rules.errors import ProfileError, ProfileIssue
+from bodypad.rules.errors import ProfileError
 
 #: A profile is a small hand-written file; anything bigger is a mistake (or an attack).
 MAX_PROFILE_BYTES = 256 * 1024
@@ -31,4 +31,4 @@ def parse_yaml(text: str, source: str) -> LoadedDocument:
 
 
 def _profile_error(exc: YamlFileError) -> ProfileError:
-    return ProfileError([ProfileIssue(p.source, p.path, p.message, p.line) for p in exc.problems])
+    return ProfileError(exc.problems)
