@@ -82,16 +82,18 @@ def _utc_now_iso() -> str:
     return datetime.now(UTC).isoformat(timespec="milliseconds").replace("+00:00", "Z")
 
 
+def _json_bytes(value: Mapping[str, Any], what: str, fix: str) -> bytes:
+    """`value` as compact UTF-8 JSON (no NaN/inf); `RecordingError` naming `what` and `fix` when it is not JSON."""
+    try:
+        return json.dumps(dict(value), ensure_ascii=False, allow_nan=False, separators=(",", ":")).encode()
+    except (TypeError, ValueError) as exc:
+        raise RecordingError(f"{what} cannot be stored as JSON ({exc}): {fix}") from None
+
+
 def encode_header(metadata: Mapping[str, Any]) -> bytes:
     """The header bytes for `metadata` (must be JSON-serialisable, no NaN/inf)."""
-    try:
-        text = json.dumps(dict(metadata), ensure_ascii=False, allow_nan=False, separators=(",", ":"))
-    except (TypeError, ValueError) as exc:
-        raise RecordingError(
-            f"session metadata cannot be stored as JSON ({exc}): pass only strings, numbers, "
-            "booleans, None, lists and dicts"
-        ) from None
-    body = HEADER_FIXED.pack(FORMAT_VERSION, len(text.encode())) + text.encode()
+    text = _json_bytes(metadata, "session metadata", "pass only strings, numbers, booleans, None, lists and dicts")
+    body = HEADER_FIXED.pack(FORMAT_VERSION, len(text)) + text
     return MAGIC + body + CRC.pack(zlib.crc32(MAGIC + body))
 
 
@@ -173,14 +175,8 @@ class SessionWriter:
 
     def write_event(self, t_s: float, event: Mapping[str, Any]) -> None:
         """Append a JSON event at source-clock time `t_s`, e.g. ``{"event": "disconnect", ...}``."""
-        try:
-            text = json.dumps(dict(event), ensure_ascii=False, allow_nan=False, separators=(",", ":"))
-        except (TypeError, ValueError) as exc:
-            raise RecordingError(
-                f"event {event!r} cannot be stored as JSON ({exc}): use strings, numbers, booleans, "
-                "None, lists and dicts"
-            ) from None
-        self._append(KIND_EVENT, t_s, text.encode())
+        text = _json_bytes(event, f"event {event!r}", "use strings, numbers, booleans, None, lists and dicts")
+        self._append(KIND_EVENT, t_s, text)
 
     def _append(self, kind: int, t_s: float, payload: bytes) -> None:
         if self._fd is None:
