@@ -18,7 +18,7 @@ def test_stage_runs_a_profile_file_and_always_returns_a_list(tmp_path):
     assert stage.process(FeatureTick(0.1, make_frame({"gait.walking": True}))) == [Press("w", 0.1)]
     assert stage.state()["held"] == ["w"]
     assert stage.engine.summary() == "profile p: holding w"
-    assert stage.hotkey("f9") == [Neutral(("w",), "rule 'walk': paused", 0.1)]
+    assert stage.engine.hotkey("f9", stage.t_s) == [Neutral(("w",), "rule 'walk': paused", 0.1)]
     assert stage.engine.summary() == "profile p PAUSED: holding nothing"
     stage.handle_request(Request(HOTKEY, "F9"))  # a desktop hotkey through the pipeline: applied at the next tick
     assert stage.engine.paused

@@ -82,10 +82,6 @@ class RulesStage:
         self._recenters_seen = (engine, engine.recenters)
         return _RECENTER if engine.recenters > seen else ()
 
-    def hotkey(self, key: str) -> list[InputEvent]:
-        """Run a profile hotkey now, on the pipeline thread; the events it causes."""
-        return self.engine.hotkey(key, self.t_s)
-
     def state(self) -> dict[str, Any]:
         """The engine's state (`Engine.state`), for the viewer and the status line."""
         return self.engine.state()
